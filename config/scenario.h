@@ -1,0 +1,60 @@
+// Loading robot configs and scenario files (DESIGN.md §6, §9). Loading is
+// all-or-nothing: an unknown key, a wrong type or an out-of-range value throws
+// ConfigError naming file, line, key, value and what is allowed.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/commands.h"
+#include "core/params.h"
+#include "sim/scenario_spec.h"
+
+namespace diffctl {
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A command of a scenario at simulated time t.
+struct TimedCommand {
+  double t_s = 0.0;
+  Command command;
+  int line = 0;  // 1-based line in the scenario file
+};
+
+struct Scenario {
+  std::string path;         // the scenario file
+  std::string config_path;  // resolved `config:` (empty: built-in defaults)
+  double duration_s = 10.0;
+  std::uint64_t seed = 1;
+  Params params;            // config + the scenario's overrides
+  PlantSpec plant;
+  VisionSpec vision;
+  std::vector<TimedCommand> commands;  // sorted by t (stable)
+  std::vector<EventSpec> events;       // sorted by t (stable)
+  // Owns the point lists that commands[i].command.points view (shared so that
+  // copies of a Scenario keep the views valid).
+  std::vector<std::shared_ptr<const std::vector<Waypoint>>> point_storage;
+};
+
+/// Loads a robot + controller config (profiles/*.yaml) over the built-in
+/// defaults. Throws ConfigError.
+Params LoadConfigFile(const std::string& path);
+
+/// Loads a scenario: its `config:` (relative to the repo root or to the
+/// scenario file), then its overrides, plant, vision, commands and events.
+/// Throws ConfigError.
+Scenario LoadScenarioFile(const std::string& path);
+
+/// Same, from text; `name` stands for the file in messages and `base_dir`
+/// resolves a relative `config:`.
+Scenario LoadScenarioText(const std::string& text, const std::string& name,
+                          const std::string& base_dir);
+Params LoadConfigText(const std::string& text, const std::string& name);
+
+}  // namespace diffctl

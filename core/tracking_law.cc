@@ -1,0 +1,51 @@
+#include "core/tracking_law.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace diffctl {
+
+Twist2 TrackingLaw(TrackingLawForm form, const TrackingGains& g, const PoseError& e,
+                   const Twist2& r) {
+  const double v = r.v * std::cos(e.h) + g.kx * e.x;
+  const double w = form == TrackingLawForm::kKanayama
+                       ? r.w + r.v * (g.ky * e.y + g.kh * std::sin(e.h))
+                       : r.w + g.ky * r.v * e.y + g.kh * std::sin(e.h);
+  return {v, w};
+}
+
+LimitedTwist LimitTwist(const LimitsParams& limits, const DriveGeometry& geometry,
+                        const Twist2& cmd) {
+  LimitedTwist out{cmd, false, false};
+  const double wheel_max_mps = geometry.wheel_radius_m * limits.wheel_speed_max_radps;
+  const double half_track = geometry.track_width_m / 2.0;
+  if (limits.saturation == WheelSaturation::kKeepCurvature) {
+    // One factor for every limit: the fastest wheel moves at |v| + |ω|L/2.
+    double scale = 1.0;
+    if (std::abs(cmd.v) > limits.v_max_mps) scale = std::min(scale, limits.v_max_mps / std::abs(cmd.v));
+    if (std::abs(cmd.w) > limits.w_max_radps) scale = std::min(scale, limits.w_max_radps / std::abs(cmd.w));
+    out.clamped = scale < 1.0;
+    const double fastest_wheel_mps = std::abs(cmd.v) + std::abs(cmd.w) * half_track;
+    if (fastest_wheel_mps * scale > wheel_max_mps) {
+      scale = wheel_max_mps / fastest_wheel_mps;
+      out.wheel_saturated = true;
+    }
+    out.twist = {cmd.v * scale, cmd.w * scale};
+    return out;
+  }
+  // keep_turn_rate: output clamps first, then the wheels, turn rate first.
+  double v = std::clamp(cmd.v, -limits.v_max_mps, limits.v_max_mps);
+  double w = std::clamp(cmd.w, -limits.w_max_radps, limits.w_max_radps);
+  out.clamped = v != cmd.v || w != cmd.w;
+  if (std::abs(v) + std::abs(w) * half_track > wheel_max_mps) {
+    const double w_lim = wheel_max_mps / half_track;  // 2Rω_w,max/L
+    w = std::clamp(w, -w_lim, w_lim);
+    const double v_lim = wheel_max_mps - std::abs(w) * half_track;
+    v = std::clamp(v, -v_lim, v_lim);
+    out.wheel_saturated = true;
+  }
+  out.twist = {v, w};
+  return out;
+}
+
+}  // namespace diffctl

@@ -1,0 +1,2 @@
+// Placeholder, replaced by the lockstep runner.
+#pragma once

@@ -1,0 +1,49 @@
+// What a scenario says about the true robot, the camera and the disturbances
+// (DESIGN.md §6). Plain values; config/ fills and validates them.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "core/types.h"
+
+namespace diffctl {
+
+enum class PlantModel { kKinematic, kDynamic };
+
+/// The true robot. Every scale is true value / model value.
+struct PlantSpec {
+  PlantModel model = PlantModel::kKinematic;  // dynamic arrives with issue 4
+  double mass_scale = 1.0;
+  double inertia_scale = 1.0;
+  std::array<double, 2> wheel_radius_scale{1.0, 1.0};  // [left, right]
+  double track_width_scale = 1.0;
+  double wheel_slip_sigma = 0.0;  // per physics step, multiplicative
+  Pose2 initial_pose;
+};
+
+/// The simulated overhead camera (issue 3).
+struct VisionSpec {
+  bool enabled = false;
+  double rate_hz = 30.0;
+  double sigma_xy_m = 0.003;
+  double sigma_h_rad = 0.01;
+  double latency_s = 0.0;
+  double drop_probability = 0.0;
+};
+
+enum class EventType { kVisionBlackout, kBlockWheel, kKidnap, kVisionOutlier, kPush };
+
+/// A disturbance at simulated time t.
+struct EventSpec {
+  double t_s = 0.0;
+  double duration_s = 0.0;          // vision_blackout, block_wheel, push
+  EventType type = EventType::kKidnap;
+  int wheel = 0;                    // block_wheel: 0 = left, 1 = right
+  Pose2 pose;                       // kidnap: where the robot is put
+  std::array<double, 3> offset{};   // vision_outlier: [m, m, rad] added to one frame
+  std::array<double, 2> force_N{};  // push: world-frame force
+  int line = 0;                     // line in the scenario file (for messages)
+};
+
+}  // namespace diffctl

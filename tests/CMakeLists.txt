@@ -1,0 +1,16 @@
+include(GoogleTest)
+# One test binary per library folder: tests/<folder>/*_test.cc.
+function(diffctl_test_folder folder libs)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cc)
+  if(sources)
+    add_executable(diffctl_${folder}_tests ${sources})
+    target_link_libraries(diffctl_${folder}_tests PRIVATE ${libs} GTest::gtest GTest::gtest_main)
+    gtest_discover_tests(diffctl_${folder}_tests DISCOVERY_TIMEOUT 60
+                         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  endif()
+endfunction()
+diffctl_test_folder(core diffctl_core)
+diffctl_test_folder(sim diffctl_sim)
+diffctl_test_folder(config diffctl_config)
+diffctl_test_folder(runtime diffctl_runtime)
+diffctl_test_folder(io diffctl_io)
