@@ -1,1 +1,85 @@
-int main() { return 0; }
+// diffctl: the command-line interface. Subcommands only wire parts together.
+#include <cstdio>
+#include <exception>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "config/scenario.h"
+#include "io/log_writer.h"
+#include "io/summary_json.h"
+#include "runtime/lockstep.h"
+
+namespace {
+
+int RunSim(const std::string& scenario_path, const std::string& log_path,
+           const std::string& summary_path, bool quiet) {
+  const diffctl::Scenario scenario = diffctl::LoadScenarioFile(scenario_path);
+  for (const std::string& w : scenario.warnings) fmt::print(stderr, "diffctl: note: {}\n", w);
+  std::unique_ptr<diffctl::CsvLogWriter> log;
+  if (!log_path.empty()) log = std::make_unique<diffctl::CsvLogWriter>(log_path);
+  const diffctl::RunSummary summary = diffctl::RunLockstep(scenario, log.get());
+  if (log) log->Close();
+  const std::string json = diffctl::SummaryToJson(summary).dump(2);
+  if (!summary_path.empty()) {
+    std::ofstream out(summary_path);
+    out << json << '\n';
+    if (!out) throw std::runtime_error(fmt::format("cannot write the summary '{}'", summary_path));
+  }
+  if (!quiet) std::cout << json << '\n';
+  for (const std::string& r : summary.rejections) fmt::print(stderr, "diffctl: rejected: {}\n", r);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"diffctl: real-time motion controller for differential-drive mobile robots.\n"
+               "Plans virtual points, tracks them with a Lyapunov (Kanayama) law, and runs on a\n"
+               "built-in simulated robot. Math: docs/ and MATH.md; config keys: docs/config.md."};
+  app.set_version_flag("--version", std::string("diffctl ") + DIFFCTL_VERSION);
+  app.require_subcommand(1);
+
+  std::string scenario_path, log_path, summary_path;
+  bool quiet = false;
+  CLI::App* sim = app.add_subcommand("sim", "Run a scenario in lockstep (simulated time, deterministic) "
+                                             "and print its summary as JSON.");
+  sim->add_option("scenario", scenario_path, "Scenario file (YAML, see docs/config.md)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sim->add_option("--log", log_path, "Write the per-cycle log (CSV, DESIGN.md §7) to FILE.csv");
+  sim->add_option("--summary", summary_path, "Write the summary (JSON, DESIGN.md §8) to FILE.json");
+  sim->add_flag("-q,--quiet", quiet, "Do not print the summary on stdout");
+
+  std::string check_path;
+  CLI::App* check = app.add_subcommand("check", "Validate a config or scenario file and report the first error.");
+  check->add_option("file", check_path, "Config (profiles/*.yaml) or scenario file")->required()->check(CLI::ExistingFile);
+  bool check_config = false;
+  check->add_flag("--config", check_config, "Treat the file as a robot config, not a scenario");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (sim->parsed()) return RunSim(scenario_path, log_path, summary_path, quiet);
+    if (check->parsed()) {
+      if (check_config) {
+        diffctl::LoadConfigFile(check_path);
+      } else {
+        const diffctl::Scenario s = diffctl::LoadScenarioFile(check_path);
+        for (const std::string& w : s.warnings) fmt::print(stderr, "diffctl: note: {}\n", w);
+      }
+      fmt::print("{}: ok\n", check_path);
+      return 0;
+    }
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "diffctl: error: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,1 +1,92 @@
-// placeholder
+#include "io/log_writer.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+namespace diffctl {
+
+const std::string& LogHeader() {
+  static const std::string header =
+      "t,x,y,h,x_est,y_est,h_est,p_xx,p_xy,p_xh,p_yy,p_yh,p_hh,x_ref,y_ref,h_ref,e_x,e_y,e_h,"
+      "v_ref,w_ref,v_d,w_d,v,w,tau_l,tau_r,duty_l,duty_r,theta_1,theta_2,theta_3,theta_4,"
+      "vision,mode,a_l,a_r,g_track,a_ref,alpha_ref,cross_track,saturated,fault";
+  return header;
+}
+
+CsvLogWriter::CsvLogWriter(const std::string& path) : path_(path) {
+  file_ = std::fopen(path.c_str(), "w");
+  if (file_ == nullptr) {
+    throw std::runtime_error(fmt::format("cannot write the log '{}': {}", path, std::strerror(errno)));
+  }
+  std::setvbuf(file_, nullptr, _IOFBF, 1 << 16);
+  std::fputs(LogHeader().c_str(), file_);
+  std::fputc('\n', file_);
+  row_.reserve(512);
+}
+
+CsvLogWriter::~CsvLogWriter() {
+  if (file_ != nullptr) std::fclose(file_);
+}
+
+void CsvLogWriter::Close() {
+  if (file_ == nullptr) return;
+  const bool failed = std::ferror(file_) != 0;
+  const bool close_failed = std::fclose(file_) != 0;
+  file_ = nullptr;
+  if (failed || close_failed) throw std::runtime_error(fmt::format("writing the log '{}' failed", path_));
+}
+
+namespace {
+// One number, or an empty field when it is not finite.
+void Field(std::string* row, double value) {
+  if (std::isfinite(value)) fmt::format_to(std::back_inserter(*row), "{:.9g}", value);
+  row->push_back(',');
+}
+void Empty(std::string* row, int count) { row->append(static_cast<size_t>(count), ','); }
+}  // namespace
+
+void CsvLogWriter::OnCycle(const CycleRecord& r, const Pose2& truth, double cross_track_m) {
+  std::string& row = row_;
+  row.clear();
+  Field(&row, r.t_s);
+  Field(&row, truth.x);
+  Field(&row, truth.y);
+  Field(&row, truth.h);
+  Field(&row, r.estimate.x);
+  Field(&row, r.estimate.y);
+  Field(&row, r.estimate.h);
+  if (r.has_covariance) {
+    for (double p : r.covariance) Field(&row, p);
+  } else {
+    Empty(&row, 6);
+  }
+  const bool track = r.reference.track;
+  Field(&row, track ? r.reference.pose.x : NAN);
+  Field(&row, track ? r.reference.pose.y : NAN);
+  Field(&row, track ? r.reference.pose.h : NAN);
+  Field(&row, track ? r.error.x : NAN);
+  Field(&row, track ? r.error.y : NAN);
+  Field(&row, track ? r.error.h : NAN);
+  Field(&row, r.reference.twist.v);
+  Field(&row, r.reference.twist.w);
+  Field(&row, r.desired.v);
+  Field(&row, r.desired.w);
+  Empty(&row, 2);   // v, w measured: encoders arrive with issue 3
+  Empty(&row, 8);   // tau_l, tau_r, duty_l, duty_r, theta_1..4: issue 4
+  row.append("0,");  // vision: no camera yet
+  row.append(MotionModeName(r.mode));
+  row.push_back(',');
+  Empty(&row, 3);   // a_l, a_r, g_track: issue 3
+  Field(&row, r.reference.accel.v);
+  Field(&row, r.reference.accel.w);
+  Field(&row, cross_track_m);
+  row.append(r.clamped || r.wheel_saturated ? "1," : "0,");
+  row.append(r.fault ? "1\n" : "0\n");
+  std::fwrite(row.data(), 1, row.size(), file_);
+}
+
+}  // namespace diffctl

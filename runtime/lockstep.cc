@@ -1,1 +1,169 @@
 #include "runtime/lockstep.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "core/polyline.h"
+#include "core/pose_error.h"
+#include "sim/kinematic_plant.h"
+
+namespace diffctl {
+namespace {
+
+// Steps of the physics grid in one period; the config loader checks that it
+// is an integer.
+std::int64_t StepsPer(double period_s, double rate_hz, const char* key) {
+  const double steps = period_s * rate_hz;
+  const auto n = static_cast<std::int64_t>(std::llround(steps));
+  if (n < 1 || std::abs(steps - static_cast<double>(n)) > 1e-6) {
+    throw ConfigError(std::string(key) + " × runtime.physics_rate must be a whole number of physics steps");
+  }
+  return n;
+}
+
+// Root-mean-square accumulator.
+struct Rms {
+  double sum2 = 0.0;
+  std::int64_t n = 0;
+  void Add(double x) { sum2 += x * x; ++n; }
+  double value() const { return n > 0 ? std::sqrt(sum2 / static_cast<double>(n)) : 0.0; }
+};
+
+}  // namespace
+
+RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
+  const Params& params = scenario.params;
+  const double rate = params.runtime.physics_rate_hz;
+  const double dt = 1.0 / rate;
+  const std::int64_t control_every = StepsPer(params.controller.period_s, rate, "controller.period");
+  const std::int64_t supervisor_every = StepsPer(params.supervisor.period_s, rate, "supervisor.period");
+  const auto total_steps = static_cast<std::int64_t>(std::llround(scenario.duration_s * rate));
+
+  ControlCycle cycle(params);
+  Supervisor supervisor(params.supervisor);
+  KinematicPlant plant(scenario.plant.initial_pose, dt);
+  int max_path = 2;
+  for (const TimedCommand& c : scenario.commands) max_path = std::max<int>(max_path, static_cast<int>(c.command.points.size()));
+  PolylineTracker polyline(max_path);
+  bool on_polyline = false;
+
+  RunSummary summary;
+  Rms cross_track, err_x, err_y, err_h, est_xy;
+  SupervisorDecision decision;
+  bool have_decision = false;
+  std::size_t next_command = 0;
+  std::vector<Command> all_commands;  // contiguous, so each cycle gets a view
+  all_commands.reserve(scenario.commands.size());
+  for (const TimedCommand& c : scenario.commands) all_commands.push_back(c.command);
+
+  const auto wall_start = std::chrono::steady_clock::now();
+  for (std::int64_t n = 0;; ++n) {
+    const double t = static_cast<double>(n) / rate;
+    if (n % control_every == 0) {
+      // Commands due by now, in file order.
+      const std::size_t first = next_command;
+      while (next_command < scenario.commands.size() && scenario.commands[next_command].t_s <= t + 1e-12) {
+        ++next_command;
+      }
+      const std::span<const Command> due(all_commands.data() + first, next_command - first);
+      for (const Command& c : due) {
+        on_polyline = c.type == CommandType::kFollowPath && polyline.Set(c.points);
+      }
+      const std::int64_t rejected_before = cycle.counters().commands_rejected;
+      CycleInput in;
+      in.t_s = t;
+      in.pose = plant.pose();
+      in.commands = due;
+      in.supervisor = have_decision ? &decision : nullptr;
+      const CycleRecord& r = cycle.Step(in);
+      have_decision = false;
+      if (cycle.counters().commands_rejected != rejected_before) {
+        summary.rejections.push_back(cycle.last_rejection().str());
+      }
+      plant.SetCommand(r.desired);
+
+      // Metrics against the truth.
+      const Pose2& truth = plant.pose();
+      double xt = NAN;
+      switch (r.reference.kind) {
+        case ReferenceKind::kLine:
+        case ReferenceKind::kPoints:
+        case ReferenceKind::kHold: {
+          const double psi = r.reference.pose.h;
+          xt = -std::sin(psi) * (truth.x - r.reference.pose.x) + std::cos(psi) * (truth.y - r.reference.pose.y);
+          break;
+        }
+        case ReferenceKind::kPath:
+          if (on_polyline) xt = polyline.Update(truth.x, truth.y);
+          break;
+        default: break;
+      }
+      if (std::isfinite(xt)) {
+        cross_track.Add(xt);
+        summary.max_cross_track_m = std::max(summary.max_cross_track_m, std::abs(xt));
+      }
+      if (r.reference.track) {
+        err_x.Add(r.error.x);
+        err_y.Add(r.error.y);
+        err_h.Add(r.error.h);
+      }
+      est_xy.Add(std::hypot(r.estimate.x - truth.x, r.estimate.y - truth.y));
+      if (sink != nullptr) sink->OnCycle(r, truth, xt);
+    }
+    if (n % supervisor_every == 0) {
+      decision = supervisor.Step(cycle.supervisor_input());
+      have_decision = decision.arrived || decision.abort;
+      if (decision.arrived) {
+        const Waypoint& goal = cycle.planner().target().target;
+        summary.arrival_events.push_back({t, decision.index, decision.distance_m,
+                                          std::hypot(goal.x_m - plant.pose().x, goal.y_m - plant.pose().y),
+                                          decision.passed});
+      }
+      ++summary.supervisor_steps;
+    }
+    if (n == total_steps) break;
+    plant.Step();
+    ++summary.physics_steps;
+  }
+  const auto wall_end = std::chrono::steady_clock::now();
+
+  summary.wall_s = std::chrono::duration<double>(wall_end - wall_start).count();
+  summary.sim_s = static_cast<double>(total_steps) * dt;
+  summary.realtime_factor = summary.wall_s > 0.0 ? summary.sim_s / summary.wall_s : 0.0;
+  summary.rms_cross_track_m = cross_track.value();
+  summary.cross_track_samples = cross_track.n;
+  summary.rms_error_x_m = err_x.value();
+  summary.rms_error_y_m = err_y.value();
+  summary.rms_error_h_rad = err_h.value();
+  summary.ekf_rmse_xy_m = est_xy.value();
+
+  const Pose2& truth = plant.pose();
+  summary.final_pose = truth;
+  const TargetStatus& target = cycle.planner().target();
+  if (target.active) {
+    summary.final_position_error_m = std::hypot(target.target.x_m - truth.x, target.target.y_m - truth.y);
+    const double h_goal = target.target.has_heading ? target.target.h_rad : target.direction_rad;
+    summary.final_heading_error_rad = std::abs(WrapAngle(h_goal - truth.h));
+  } else {
+    const Pose2& ref = cycle.record().reference.pose;
+    summary.final_position_error_m = std::hypot(ref.x - truth.x, ref.y - truth.y);
+    summary.final_heading_error_rad = std::abs(WrapAngle(ref.h - truth.h));
+  }
+  const CycleCounters& c = cycle.counters();
+  summary.cycles = c.cycles;
+  summary.commands_accepted = c.commands_accepted;
+  summary.commands_rejected = c.commands_rejected;
+  summary.nonfinite_warnings = c.nonfinite_warnings;
+  summary.saturated_cycles = c.saturated_cycles;
+  summary.points_achieved = cycle.planner().counters().achieved;
+  summary.points_missed = cycle.planner().counters().missed;
+  summary.arrivals = supervisor.counters().arrivals;
+  summary.pass_bys = supervisor.counters().pass_bys;
+  summary.aborts = supervisor.counters().aborts;
+  summary.unconfirmed_targets = supervisor.counters().unconfirmed;
+  summary.final_mode = MotionModeName(cycle.planner().mode());
+  return summary;
+}
+
+}  // namespace diffctl

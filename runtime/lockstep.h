@@ -1,2 +1,75 @@
-// Placeholder, replaced by the lockstep runner.
+// The lockstep host (DESIGN.md §1): one thread, simulated time, deterministic
+// for a given scenario and seed. The plant steps at runtime.physics_rate, the
+// control cycle runs every controller.period and the supervisor every
+// supervisor.period, on one integer grid of physics steps.
 #pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config/scenario.h"
+#include "core/control_cycle.h"
+
+namespace diffctl {
+
+/// Receives every control cycle of a run (log writer, telemetry).
+class CycleSink {
+ public:
+  virtual ~CycleSink() = default;
+  /// `true_pose`: the plant's pose at the cycle's start time;
+  /// `cross_track_m`: the metric's sample of this cycle, NaN when none.
+  virtual void OnCycle(const CycleRecord& record, const Pose2& true_pose, double cross_track_m) = 0;
+};
+
+/// One arrival reported by the supervisor.
+struct ArrivalEvent {
+  double t_s = 0.0;
+  int index = 0;
+  double distance_m = 0.0;   // d the supervisor saw (estimate)
+  double true_error_m = 0.0; // true distance to the target at that time
+  bool passed = false;
+};
+
+/// The metrics of a run (DESIGN.md §8).
+struct RunSummary {
+  // Tracking.
+  double rms_cross_track_m = 0.0;
+  double max_cross_track_m = 0.0;
+  std::int64_t cross_track_samples = 0;
+  double rms_error_x_m = 0.0, rms_error_y_m = 0.0, rms_error_h_rad = 0.0;
+  double final_position_error_m = 0.0;
+  double final_heading_error_rad = 0.0;
+  // Estimation (estimate vs truth).
+  double ekf_rmse_xy_m = 0.0;
+  std::optional<double> ekf_nees_mean;  // no EKF yet: absent
+  // Run.
+  std::int64_t cycles = 0;
+  std::int64_t physics_steps = 0;
+  std::int64_t supervisor_steps = 0;
+  double wall_s = 0.0;
+  double sim_s = 0.0;
+  double realtime_factor = 0.0;
+  // Counters.
+  std::int64_t commands_accepted = 0;
+  std::int64_t commands_rejected = 0;
+  std::int64_t nonfinite_warnings = 0;
+  std::int64_t saturated_cycles = 0;
+  std::int64_t points_achieved = 0;
+  std::int64_t points_missed = 0;
+  std::int64_t arrivals = 0;
+  std::int64_t pass_bys = 0;
+  std::int64_t aborts = 0;
+  std::int64_t unconfirmed_targets = 0;
+  std::string final_mode;
+  Pose2 final_pose;            // true
+  std::vector<ArrivalEvent> arrival_events;
+  std::vector<std::string> rejections;  // messages of rejected commands
+};
+
+/// Runs a scenario in lockstep. `sink` may be null. Throws ConfigError when
+/// the scenario's periods are not on the physics grid.
+RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink);
+
+}  // namespace diffctl

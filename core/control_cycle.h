@@ -1,0 +1,88 @@
+// One control cycle (DESIGN.md §1), called by both hosts: the lockstep
+// simulator and the real-time node. Allocation-free, lock-free, no I/O;
+// memory is allocated in the constructor.
+//
+// Issue 2 state: the cycle runs on the pose it is given (the simulated
+// plant's true pose; encoders and the EKF plug in with issue 3) and outputs
+// the desired (v_d, ω_d), which the host applies to the kinematic plant
+// (MRAC and the duty map plug in with issue 4).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+
+#include "core/commands.h"
+#include "core/message.h"
+#include "core/params.h"
+#include "core/planner.h"
+#include "core/supervisor.h"
+#include "core/tracking_law.h"
+#include "core/types.h"
+
+namespace diffctl {
+
+struct CycleInput {
+  double t_s = 0.0;                    // the cycle's start time
+  Pose2 pose;                          // pose measurement used as the estimate
+  std::span<const Command> commands;   // received since the last cycle, oldest first
+  bool halt = false;                   // the halt flag: honoured first, whatever is queued
+  const SupervisorDecision* supervisor = nullptr;  // decision of the last supervisor step
+};
+
+/// Everything one cycle used and produced (a log row, a telemetry frame).
+struct CycleRecord {
+  double t_s = 0.0;
+  Pose2 estimate;
+  std::array<double, 6> covariance{};  // p_xx, p_xy, p_xh, p_yy, p_yh, p_hh (EKF: issue 3)
+  bool has_covariance = false;
+  Reference reference;
+  PoseError error;
+  Twist2 desired;                      // (v_d, ω_d) after clamps and wheel saturation
+  MotionMode mode = MotionMode::kIdle;
+  bool clamped = false;
+  bool wheel_saturated = false;
+  bool fault = false;                  // a non-finite value made this cycle output zero
+};
+
+struct CycleCounters {
+  std::int64_t cycles = 0;
+  std::int64_t commands_accepted = 0;
+  std::int64_t commands_rejected = 0;
+  std::int64_t nonfinite_warnings = 0;
+  std::int64_t saturated_cycles = 0;
+};
+
+class ControlCycle {
+ public:
+  explicit ControlCycle(const Params& params);
+
+  /// One cycle, in DESIGN.md §1 order (steps 4, 5 and 9 so far). Never
+  /// allocates, never throws. A non-finite value anywhere makes the output
+  /// zero, counts a warning, and the next cycle starts clean.
+  const CycleRecord& Step(const CycleInput& in);
+
+  /// The snapshot the supervisor reads.
+  SupervisorInput supervisor_input() const;
+
+  const Planner& planner() const { return planner_; }
+  const CycleRecord& record() const { return record_; }
+  const CycleCounters& counters() const { return counters_; }
+  /// Why the last rejected command was rejected.
+  const Message& last_rejection() const { return last_rejection_; }
+  const TrackingGains& gains() const { return gains_; }
+
+ private:
+  void ApplyCommand(const Command& command, const Pose2& estimate, double t_s);
+
+  Params params_;
+  TrackingGains gains_;
+  DriveGeometry geometry_;
+  Planner planner_;
+  CycleRecord record_;
+  CycleCounters counters_;
+  Message last_rejection_;
+  Pose2 last_estimate_;
+};
+
+}  // namespace diffctl

@@ -1,0 +1,680 @@
+#include "core/planner.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/kinematics.h"
+#include "core/pose_error.h"
+
+namespace diffctl {
+namespace {
+
+constexpr double kStill = 1e-9;  // [m/s] or [rad/s]: below this the ghost is at rest
+
+// The chapter's turn phase (MATH.md §3): ω_r → sgn(err)·min(2, √(6|err|)) at ≤ 3 rad/s².
+constexpr double kChapterTurnRate = 2.0;    // [rad/s]
+constexpr double kChapterTurnGain = 6.0;    // [rad/s²]
+constexpr double kChapterTurnAccel = 3.0;   // [rad/s²]
+// The leash rate changes from 1 to 0 in no less than this (ghost mode).
+constexpr double kLeashSlew_s = 0.5;
+
+}  // namespace
+
+const char* MotionModeName(MotionMode mode) {
+  switch (mode) {
+    case MotionMode::kIdle: return "idle";
+    case MotionMode::kHalted: return "halted";
+    case MotionMode::kVelocity: return "velocity";
+    case MotionMode::kAngularVelocity: return "angular_velocity";
+    case MotionMode::kPoint: return "point";
+    case MotionMode::kTrajectory: return "trajectory";
+    case MotionMode::kPath: return "path";
+    case MotionMode::kHold: return "hold";
+  }
+  return "unknown";
+}
+
+Pose2 VirtualPoint(const Pose2& anchor, double theta_v, double along_m, double left_m) {
+  // MATH.md §3, eq. 7–8 corrected: rotate (X, Y) by θ_v into the anchor's
+  // frame, then by h₀ into the world, and translate by (x₀, y₀).
+  const double x_p = along_m * std::cos(theta_v) - left_m * std::sin(theta_v);
+  const double y_p = along_m * std::sin(theta_v) + left_m * std::cos(theta_v);
+  const double c = std::cos(anchor.h), s = std::sin(anchor.h);
+  return {anchor.x + x_p * c - y_p * s, anchor.y + x_p * s + y_p * c,
+          WrapAngle(anchor.h + theta_v)};
+}
+
+Planner::Planner(const Params& p)
+    : planner_(p.planner),
+      supervisor_(p.supervisor),
+      limits_(p.limits),
+      geometry_(p.robot.geometry()),
+      ramps_(ResolvePlannerRamps(p)),
+      period_s_(p.controller.period_s),
+      targets_(new Waypoint[std::max(1, p.planner.max_trajectory_points)]),
+      path_(std::max(2, p.planner.max_path_points)),
+      path_profile_(8 * std::max(2, p.planner.max_path_points) + 64),
+      path_points_(new Waypoint[std::max(2, p.planner.max_path_points)]) {
+  reference_.track = false;
+}
+
+void Planner::Clear() {
+  queue_head_ = queue_size_ = 0;
+  target_ = {};
+  target_.command_id = ++command_id_;
+  num_points_ = 0;
+  knot_ = 1;
+  knots_total_ = 0;
+  ++points_version_;
+  leash_rate_ = 1.0;
+  aborted_ = false;
+}
+
+void Planner::PushSegment(const Segment& s) {
+  if (queue_size_ == kMaxSegments) return;  // cannot happen: at most 4 per leg
+  queue_[(queue_head_ + queue_size_) % kMaxSegments] = s;
+  ++queue_size_;
+}
+
+Planner::Segment Planner::MakeTurn(const Pose2& at, double goal_h) const {
+  Segment s;
+  s.anchor = at;
+  const double delta = WrapAngle(goal_h - at.h);
+  s.kind = planner_.mode == PlannerMode::kChapter ? SegmentKind::kChapterTurn : SegmentKind::kTurn;
+  s.direction = WrapAngle(goal_h);
+  s.turn_sign = delta >= 0.0 ? 1.0 : -1.0;
+  s.trapezoid = TrapezoidProfile(std::abs(delta), 0.0, ramps_.turn_rate_radps, ramps_.turn_accel_radps2);
+  return s;
+}
+
+Planner::Segment Planner::MakeLine(const Pose2& from, double direction, double distance,
+                                   double v0) const {
+  Segment s;
+  s.kind = SegmentKind::kLine;
+  s.anchor = {from.x, from.y, direction};
+  s.direction = direction;
+  s.cos_dir = std::cos(direction);
+  s.sin_dir = std::sin(direction);
+  s.trapezoid = TrapezoidProfile(distance, v0, planner_.speed_mps, ramps_.accel_mps2);
+  return s;
+}
+
+double Planner::SegmentDuration(const Segment& s) const {
+  switch (s.kind) {
+    case SegmentKind::kTurn:
+    case SegmentKind::kLine: return s.trapezoid.duration_s();
+    case SegmentKind::kVelocity:
+      return s.speed < 0.0 ? std::max(s.v_ramp.ramp_duration_s(), s.w_ramp.ramp_duration_s())
+                           : INFINITY;  // speed < 0 marks a ramp to rest
+    default: return INFINITY;  // hold, chapter modes and paths end by their own rules
+  }
+}
+
+bool Planner::Accept(const Command& cmd, const Pose2& estimate, double t_s) {
+  switch (cmd.type) {
+    case CommandType::kHalt:
+      Halt(estimate);
+      return true;
+    case CommandType::kSetVelocity:
+    case CommandType::kSetAngularVelocity:
+      Clear();
+      command_ = cmd;
+      command_.points = {};
+      mode_ = cmd.type == CommandType::kSetVelocity ? MotionMode::kVelocity
+                                                    : MotionMode::kAngularVelocity;
+      StartVelocity(estimate, t_s);
+      return true;
+    case CommandType::kSetPoint:
+    case CommandType::kSetTrajectory: {
+      const int n = cmd.type == CommandType::kSetPoint ? 1 : static_cast<int>(cmd.points.size());
+      if (n < 1 || n > std::max(1, planner_.max_trajectory_points)) return false;
+      Clear();
+      command_ = cmd;
+      if (cmd.type == CommandType::kSetPoint) {
+        targets_[0] = cmd.target;
+      } else {
+        std::copy(cmd.points.begin(), cmd.points.end(), targets_.get());
+      }
+      num_targets_ = n;
+      command_.points = {targets_.get(), static_cast<size_t>(n)};
+      mode_ = cmd.type == CommandType::kSetPoint ? MotionMode::kPoint : MotionMode::kTrajectory;
+      StartLeg(0, estimate, t_s);
+      return true;
+    }
+    case CommandType::kFollowPath: {
+      const int n = static_cast<int>(cmd.points.size());
+      if (n < 2 || n > std::max(2, planner_.max_path_points)) return false;
+      std::copy(cmd.points.begin(), cmd.points.end(), path_points_.get());
+      if (!path_.Fit({path_points_.get(), static_cast<size_t>(n)})) return false;
+      PathSpeedLimits lim;
+      lim.v_mps = cmd.v_mps;
+      lim.accel_mps2 = ramps_.accel_mps2;
+      lim.w_max_radps = ramps_.turn_rate_radps;
+      lim.angular_accel_max_radps2 = ramps_.turn_accel_radps2;
+      lim.wheel_speed_max_mps = geometry_.wheel_radius_m * limits_.wheel_speed_max_radps / 1.2;
+      lim.track_width_m = geometry_.track_width_m;
+      if (!path_profile_.Build(path_, lim)) return false;
+      Clear();
+      command_ = cmd;
+      command_.points = {path_points_.get(), static_cast<size_t>(n)};
+      mode_ = MotionMode::kPath;
+      StartPath(estimate, t_s);
+      return true;
+    }
+  }
+  return false;
+}
+
+void Planner::Halt(const Pose2& estimate, bool aborted) {
+  Clear();
+  aborted_ = aborted;
+  mode_ = MotionMode::kHalted;
+  segment_ = Segment{};
+  segment_.anchor = estimate;
+  reference_ = {ReferenceKind::kNone, estimate, {}, {}, false};
+}
+
+void Planner::StartVelocity(const Pose2& estimate, double t_s) {
+  const bool set_velocity = command_.type == CommandType::kSetVelocity;
+  const double v_f = set_velocity ? command_.v_mps : 0.0;
+  const double w_f = set_velocity ? (command_.has_w ? command_.w_radps : 0.0) : command_.w_radps;
+  const double psi = set_velocity ? WrapAngle(command_.robot_frame ? estimate.h + command_.angle_rad
+                                                                    : command_.angle_rad)
+                                  : estimate.h;
+  const double theta_v = WrapAngle(psi - estimate.h);
+  const bool moving = reference_.track && (std::abs(reference_.twist.v) > kStill ||
+                                           std::abs(reference_.twist.w) > kStill);
+  const double v0 = reference_.track ? reference_.twist.v : 0.0;
+  const double w0 = reference_.track ? reference_.twist.w : 0.0;
+  const bool turn_first = set_velocity && std::abs(theta_v) > planner_.turn_in_place_threshold_rad;
+
+  // The first segment is anchored at the estimate (MATH.md §3).
+  ghost_ = estimate;
+  if (planner_.mode == PlannerMode::kChapter && set_velocity && w_f == 0.0) {
+    // The chapter's virtual points along ψ at the commanded speed (MATH.md §9).
+    if (turn_first) PushSegment(MakeTurn(estimate, psi));
+    Segment points;
+    points.kind = SegmentKind::kChapterPoints;
+    points.direction = psi;
+    points.cos_dir = std::cos(psi);
+    points.sin_dir = std::sin(psi);
+    points.speed = v_f;
+    PushSegment(points);
+  } else {
+    if (turn_first && moving) {  // come to rest along the present motion, then turn
+      Segment stop;
+      stop.kind = SegmentKind::kVelocity;
+      stop.anchor = estimate;
+      stop.v_ramp = RampProfile(v0, 0.0, ramps_.accel_mps2);
+      stop.w_ramp = RampProfile(w0, 0.0, ramps_.turn_accel_radps2);
+      stop.speed = -1.0;
+      PushSegment(stop);
+    }
+    if (turn_first) PushSegment(MakeTurn(estimate, psi));
+    Segment go;
+    go.kind = SegmentKind::kVelocity;
+    go.anchor = {estimate.x, estimate.y, set_velocity ? psi : estimate.h};
+    go.direction = go.anchor.h;
+    go.cos_dir = std::cos(go.direction);
+    go.sin_dir = std::sin(go.direction);
+    go.v_ramp = RampProfile(turn_first ? 0.0 : (set_velocity ? v0 : v0), v_f, ramps_.accel_mps2);
+    go.w_ramp = RampProfile(turn_first ? 0.0 : w0, w_f, ramps_.turn_accel_radps2);
+    go.speed = 0.0;
+    PushSegment(go);
+  }
+  reference_.track = true;
+  segment_done_ = false;
+  tau_ = 0.0;
+  NextSegment(t_s);
+}
+
+void Planner::StartLeg(int index, const Pose2& from, double t_s) {
+  const Waypoint& goal = targets_[index];
+  const double dx = goal.x_m - from.x, dy = goal.y_m - from.y;
+  const double distance = std::hypot(dx, dy);
+  const double psi = distance > 1e-9 ? std::atan2(dy, dx) : from.h;
+  const double theta_v = WrapAngle(psi - from.h);
+  const bool moving = reference_.track && (std::abs(reference_.twist.v) > kStill ||
+                                           std::abs(reference_.twist.w) > kStill);
+
+  target_.active = true;
+  target_.index = index;
+  target_.count = num_targets_;
+  target_.target = goal;
+  target_.direction_rad = psi;
+  target_.ghost_arrived = false;
+  target_.final = index == num_targets_ - 1;
+  queue_head_ = queue_size_ = 0;
+  ghost_ = from;
+
+  if (planner_.mode == PlannerMode::kChapter) {
+    // Chapter mode: turn if |θ_v| > threshold, then virtual points with S = ∞;
+    // the supervisor decides arrival (MATH.md §3).
+    if (std::abs(theta_v) > planner_.turn_in_place_threshold_rad) PushSegment(MakeTurn(from, psi));
+    Segment points;
+    points.kind = SegmentKind::kChapterPoints;
+    points.direction = psi;
+    points.cos_dir = std::cos(psi);
+    points.sin_dir = std::sin(psi);
+    points.speed = planner_.speed_mps;
+    PushSegment(points);
+  } else {
+    // Ghost mode (MATH.md §10 P2): an in-place heading trapezoid, a line
+    // trapezoid that reaches the target with v_r = 0 exactly, and the final
+    // heading if one was asked for.
+    double v0 = 0.0;
+    if (moving && std::abs(theta_v) <= planner_.turn_in_place_threshold_rad &&
+        std::abs(reference_.twist.w) <= kStill) {
+      v0 = std::max(0.0, reference_.twist.v);  // keep v_r continuous
+    } else if (moving) {
+      Segment stop;
+      stop.kind = SegmentKind::kVelocity;
+      stop.anchor = from;
+      stop.v_ramp = RampProfile(reference_.twist.v, 0.0, ramps_.accel_mps2);
+      stop.w_ramp = RampProfile(reference_.twist.w, 0.0, ramps_.turn_accel_radps2);
+      stop.speed = -1.0;
+      PushSegment(stop);
+    }
+    if (v0 == 0.0 && distance > 1e-9 && std::abs(theta_v) > supervisor_.heading_tolerance_rad) {
+      PushSegment(MakeTurn(from, psi));
+    }
+    if (distance > 1e-9) PushSegment(MakeLine(from, psi, distance, v0));
+    if (goal.has_heading) PushSegment(MakeTurn({goal.x_m, goal.y_m, psi}, goal.h_rad));
+  }
+  reference_.track = true;
+  segment_done_ = false;
+  tau_ = 0.0;
+  NextSegment(t_s);
+}
+
+void Planner::StartPath(const Pose2& estimate, double t_s) {
+  int hint = 0;
+  const PathSpline::Sample start = path_.Evaluate(0.0, &hint);
+  const PathSpline::Sample end = path_.Evaluate(path_.length_m(), &hint);
+  target_.active = true;
+  target_.index = 0;
+  target_.count = 1;
+  target_.target = {end.pose.x, end.pose.y, end.pose.h, false, 0.0};
+  target_.direction_rad = end.pose.h;
+  target_.final = true;
+  queue_head_ = queue_size_ = 0;
+  ghost_ = estimate;
+  // Reach the start of the path first when the robot is farther from it than
+  // the leash; closer than that, the law absorbs the offset.
+  const double dx = start.pose.x - estimate.x, dy = start.pose.y - estimate.y;
+  const double distance = std::hypot(dx, dy);
+  Pose2 at = estimate;
+  if (distance > planner_.leash_m) {
+    const double psi = std::atan2(dy, dx);
+    if (std::abs(WrapAngle(psi - at.h)) > supervisor_.heading_tolerance_rad) {
+      PushSegment(MakeTurn(at, psi));
+    }
+    PushSegment(MakeLine(at, psi, distance, 0.0));
+    at = {start.pose.x, start.pose.y, psi};
+  }
+  if (std::abs(WrapAngle(start.pose.h - at.h)) > planner_.turn_in_place_threshold_rad) {
+    PushSegment(MakeTurn(at, start.pose.h));
+  }
+  Segment follow;
+  follow.kind = SegmentKind::kPath;
+  PushSegment(follow);
+  reference_.track = true;
+  segment_done_ = false;
+  tau_ = 0.0;
+  NextSegment(t_s);
+}
+
+void Planner::HoldAt(const Pose2& pose) {
+  segment_ = Segment{};
+  segment_.kind = SegmentKind::kHold;
+  segment_.anchor = pose;
+  ghost_ = pose;
+  num_points_ = 0;
+  ++points_version_;
+  if (target_.active) mode_ = MotionMode::kHold;
+}
+
+void Planner::NextSegment(double t_s) {
+  if (queue_size_ > 0) {
+    Segment next = queue_[queue_head_];
+    queue_head_ = (queue_head_ + 1) % kMaxSegments;
+    --queue_size_;
+    // Anchor at where the ghost is now (the end of the previous segment, or
+    // the command's anchor for the first one); a line keeps its direction.
+    switch (next.kind) {
+      case SegmentKind::kLine:
+      case SegmentKind::kChapterPoints:
+        next.anchor = {ghost_.x, ghost_.y, next.direction};
+        break;
+      case SegmentKind::kTurn:
+      case SegmentKind::kChapterTurn:
+        next.anchor = ghost_;
+        break;
+      case SegmentKind::kVelocity:
+        next.anchor = {ghost_.x, ghost_.y, next.speed < 0.0 ? ghost_.h : next.direction};
+        break;
+      default: break;
+    }
+    segment_ = next;
+    segment_t0_ = t_s;
+    tau_ = 0.0;
+    if (segment_.kind == SegmentKind::kPath) {
+      path_hint_ = profile_hint_ = 0;
+      path_braking_ = false;
+      path_ring_[0] = {0.0, 0.0, path_.Evaluate(0.0, &path_hint_).pose};
+      path_ring_[1] = AdvancePath(path_ring_[0], period_s_);
+      path_ring_[2] = AdvancePath(path_ring_[1], period_s_);
+      ghost_ = path_ring_[0].pose;
+    }
+    ghost_ = segment_.anchor;
+    chapter_turn_rate_ = 0.0;
+    knot_ = 1;
+    knots_total_ = segment_.kind == SegmentKind::kLine
+                       ? static_cast<std::int64_t>(std::ceil(segment_.trapezoid.distance() / planner_.spacing_m - 1e-9))
+                       : 0;
+    RefreshVirtualPoints(true);
+    return;
+  }
+  // The queue is empty: the leg (or path) is done.
+  switch (mode_) {
+    case MotionMode::kPoint:
+    case MotionMode::kTrajectory:
+    case MotionMode::kPath:
+      target_.ghost_arrived = true;
+      target_.ghost_arrived_t_s = t_s;
+      if (mode_ != MotionMode::kPath && planner_.mode == PlannerMode::kGhost &&
+          target_.index + 1 < num_targets_) {
+        // Legs are sequenced on the ghost's own completion (P2); the next
+        // leg is anchored at this target with the heading the ghost has.
+        StartLeg(target_.index + 1, ghost_, t_s);
+        return;
+      }
+      HoldAt(ghost_);
+      return;
+    default:
+      HoldAt(ghost_);
+      return;
+  }
+}
+
+void Planner::RefreshVirtualPoints(bool force) {
+  const bool line_like = segment_.kind == SegmentKind::kLine ||
+                         segment_.kind == SegmentKind::kChapterPoints ||
+                         (segment_.kind == SegmentKind::kVelocity && segment_.speed >= 0.0 &&
+                          segment_.w_ramp.At(INFINITY).v == 0.0 && segment_.w_ramp.ramp_duration_s() == 0.0);
+  const bool on_path = segment_.kind == SegmentKind::kPath;
+  if (!line_like && !on_path) {
+    if (num_points_ != 0) {
+      num_points_ = 0;
+      ++points_version_;
+    }
+    return;
+  }
+  if (!force && num_points_ > 0) {
+    // Shift by one when the first point was passed; add one at the end.
+    return;
+  }
+  int n = 0;
+  for (std::int64_t k = knot_; n < kVirtualPointWindow; ++k) {
+    double along = static_cast<double>(k) * planner_.spacing_m;
+    if (segment_.kind == SegmentKind::kLine) {
+      if (k > knots_total_) break;
+      along = std::min(along, segment_.trapezoid.distance());
+    }
+    if (on_path) {
+      if (along > path_.length_m() + 1e-12) break;
+      int hint = path_hint_;
+      points_[n++] = path_.Evaluate(along, &hint).pose;
+    } else {
+      points_[n++] = {segment_.anchor.x + along * segment_.cos_dir,
+                      segment_.anchor.y + along * segment_.sin_dir, segment_.direction};
+    }
+  }
+  num_points_ = n;
+  ++points_version_;
+}
+
+bool Planner::IsStraightVelocity(const Segment& s) {
+  return s.kind == SegmentKind::kVelocity && s.w_ramp.ramp_duration_s() == 0.0 &&
+         s.w_ramp.At(1.0).v == 0.0;
+}
+
+ReferenceKind Planner::KindOf(const Segment& s) {
+  switch (s.kind) {
+    case SegmentKind::kHold: return ReferenceKind::kHold;
+    case SegmentKind::kTurn:
+    case SegmentKind::kChapterTurn: return ReferenceKind::kTurn;
+    case SegmentKind::kLine: return ReferenceKind::kLine;
+    case SegmentKind::kVelocity: return IsStraightVelocity(s) ? ReferenceKind::kLine : ReferenceKind::kArc;
+    case SegmentKind::kPath: return ReferenceKind::kPath;
+    case SegmentKind::kChapterPoints: return ReferenceKind::kPoints;
+  }
+  return ReferenceKind::kNone;
+}
+
+Pose2 Planner::PoseAt(double tau) const {
+  const Segment& s = segment_;
+  switch (s.kind) {
+    case SegmentKind::kTurn: {
+      const double turned = s.trapezoid.At(tau).s;
+      return {s.anchor.x, s.anchor.y, WrapAngle(s.anchor.h + s.turn_sign * turned)};
+    }
+    case SegmentKind::kLine: {
+      const double along = s.trapezoid.At(tau).s;
+      return {s.anchor.x + along * s.cos_dir, s.anchor.y + along * s.sin_dir, s.direction};
+    }
+    case SegmentKind::kVelocity: {
+      if (!IsStraightVelocity(s)) return ghost_;  // integrated in Step
+      const double along = s.v_ramp.At(tau).s;
+      return {s.anchor.x + along * s.cos_dir, s.anchor.y + along * s.sin_dir, s.anchor.h};
+    }
+    case SegmentKind::kChapterPoints: {
+      const double along = static_cast<double>(knot_) * planner_.spacing_m;
+      return {s.anchor.x + along * s.cos_dir, s.anchor.y + along * s.sin_dir, s.direction};
+    }
+    case SegmentKind::kPath: return path_ring_[0].pose;
+    case SegmentKind::kChapterTurn: return ghost_;
+    case SegmentKind::kHold: return s.anchor;
+  }
+  return s.anchor;
+}
+
+Twist2 Planner::TravelBetween(double tau0, double tau1) const {
+  const Segment& s = segment_;
+  switch (s.kind) {
+    case SegmentKind::kTurn:
+      return {0.0, s.turn_sign * (s.trapezoid.At(tau1).s - s.trapezoid.At(tau0).s)};
+    case SegmentKind::kLine: return {s.trapezoid.At(tau1).s - s.trapezoid.At(tau0).s, 0.0};
+    case SegmentKind::kVelocity:
+      return {s.v_ramp.At(tau1).s - s.v_ramp.At(tau0).s, s.w_ramp.At(tau1).s - s.w_ramp.At(tau0).s};
+    default: return {};
+  }
+}
+
+Planner::PathEntry Planner::AdvancePath(const PathEntry& from, double dtau) {
+  // The ghost's progress along the path in one tick: accelerate at A_r under
+  // the speed limit v_lim(s) (MATH.md §9); on the final ramp switch to a
+  // closed-form stop so that it ends at the path's end with v = 0 exactly.
+  const double length = path_.length_m();
+  PathEntry to = from;
+  if (!path_braking_ && from.s >= path_profile_.final_brake_start_m()) {
+    path_braking_ = true;
+    path_brake_ = TrapezoidProfile(length - from.s, from.v, std::max(from.v, 1e-6), ramps_.accel_mps2);
+    path_brake_t_ = 0.0;
+    path_brake_s0_ = from.s;
+  }
+  if (path_braking_) {
+    path_brake_t_ += dtau;
+    const ProfileState p = path_brake_.At(path_brake_t_);
+    to.s = path_brake_t_ >= path_brake_.duration_s() ? length : path_brake_s0_ + p.s;
+    to.v = p.v;
+  } else {
+    const double a = ramps_.accel_mps2;
+    const double s_pred = from.s + from.v * dtau + 0.5 * a * dtau * dtau;
+    to.v = std::min(from.v + a * dtau, path_profile_.SpeedAt(std::min(s_pred, length), &profile_hint_));
+    to.s = std::min(length, from.s + 0.5 * (from.v + to.v) * dtau);
+  }
+  const PathSpline::Sample sample = path_.Evaluate(to.s, &path_hint_);
+  to.pose = sample.pose;
+  return to;
+}
+
+const Reference& Planner::Step(double t_s, const Pose2& estimate) {
+  double dt = t_s - last_t_;
+  if (!(dt > 0.0 && dt < 1.0)) dt = period_s_;
+  last_t_ = t_s;
+  if (mode_ == MotionMode::kIdle || mode_ == MotionMode::kHalted) {
+    reference_ = {ReferenceKind::kNone, estimate, {}, {}, false};
+    return reference_;
+  }
+  // A finished segment hands over at a tick: the ghost is at its exact end.
+  for (int guard = 0; guard < 2 * kMaxSegments; ++guard) {
+    if (!segment_done_ && tau_ < SegmentDuration(segment_)) break;
+    if (!segment_done_) ghost_ = PoseAt(SegmentDuration(segment_));
+    if (segment_.kind == SegmentKind::kPath) ghost_ = path_ring_[0].pose;
+    segment_done_ = false;
+    NextSegment(t_s);
+  }
+
+  // Leash (ghost mode): the ghost waits when the robot falls behind by more
+  // than x_l (MATH.md §3), by slowing its own clock.
+  double rate_target = 1.0;
+  const bool moving_segment = segment_.kind == SegmentKind::kLine ||
+                              segment_.kind == SegmentKind::kVelocity ||
+                              segment_.kind == SegmentKind::kPath;
+  Reference& ref = reference_;
+  ref.pose = PoseAt(tau_);
+  if (planner_.mode == PlannerMode::kGhost && moving_segment && planner_.leash_m > 0.0) {
+    const double c = segment_.kind == SegmentKind::kLine ? segment_.cos_dir : std::cos(ref.pose.h);
+    const double s = segment_.kind == SegmentKind::kLine ? segment_.sin_dir : std::sin(ref.pose.h);
+    const double along = (ref.pose.x - estimate.x) * c + (ref.pose.y - estimate.y) * s;
+    rate_target = std::clamp(1.0 - (along - planner_.leash_m) / planner_.leash_m, 0.0, 1.0);
+  }
+  const double slew = dt / kLeashSlew_s;
+  leash_rate_ = std::clamp(rate_target, leash_rate_ - slew, leash_rate_ + slew);
+  const double d = leash_rate_ * dt;  // profile time of this tick
+
+  // The reference twist is the ghost's average over the coming tick, so the
+  // ghost obeys unicycle kinematics with exactly the (v_r, ω_r) fed to the
+  // law (MATH.md §3); its one-tick-ahead difference is the acceleration
+  // feed-forward (MATH.md §10 P3).
+  ref.kind = KindOf(segment_);
+  ref.track = true;
+  Twist2 next{};
+  switch (segment_.kind) {
+    case SegmentKind::kHold:
+      ref.twist = {};
+      break;
+    case SegmentKind::kTurn:
+    case SegmentKind::kLine:
+    case SegmentKind::kVelocity: {
+      const Twist2 now_travel = TravelBetween(tau_, tau_ + d);
+      const Twist2 next_travel = TravelBetween(tau_ + d, tau_ + 2.0 * d);
+      ref.twist = {now_travel.v / dt, now_travel.w / dt};
+      next = {next_travel.v / dt, next_travel.w / dt};
+      if (segment_.kind == SegmentKind::kVelocity && !IsStraightVelocity(segment_)) {
+        ghost_ = IntegrateUnicycle(ghost_, ref.twist, dt);
+      }
+      tau_ += d;
+      break;
+    }
+    case SegmentKind::kChapterPoints:
+      ref.twist = {segment_.speed, 0.0};
+      next = ref.twist;
+      break;
+    case SegmentKind::kChapterTurn: {
+      const double err = WrapAngle(segment_.direction - ghost_.h);
+      const double w_goal =
+          std::copysign(std::min(kChapterTurnRate, std::sqrt(kChapterTurnGain * std::abs(err))), err);
+      chapter_turn_rate_ = std::clamp(w_goal, chapter_turn_rate_ - kChapterTurnAccel * dt,
+                                      chapter_turn_rate_ + kChapterTurnAccel * dt);
+      ref.twist = {0.0, chapter_turn_rate_};
+      next = ref.twist;
+      if (std::abs(err) <= std::abs(chapter_turn_rate_) * dt) {
+        ghost_.h = segment_.direction;  // snap; the next segment starts next tick
+        chapter_turn_rate_ = 0.0;
+        segment_done_ = true;
+      } else {
+        ghost_.h = WrapAngle(ghost_.h + chapter_turn_rate_ * dt);
+      }
+      break;
+    }
+    case SegmentKind::kPath: {
+      const PathEntry& e0 = path_ring_[0];
+      const PathEntry& e1 = path_ring_[1];
+      const PathEntry& e2 = path_ring_[2];
+      ref.twist = {(e1.s - e0.s) / dt, WrapAngle(e1.pose.h - e0.pose.h) / dt};
+      next = {(e2.s - e1.s) / dt, WrapAngle(e2.pose.h - e1.pose.h) / dt};
+      path_ring_[0] = e1;
+      path_ring_[1] = e2;
+      path_ring_[2] = AdvancePath(e2, d);
+      if (e0.s >= path_.length_m() && e1.s >= path_.length_m()) segment_done_ = true;
+      break;
+    }
+  }
+  ref.accel = {(next.v - ref.twist.v) / dt, (next.w - ref.twist.w) / dt};
+  return ref;
+}
+
+void Planner::Observe(const PoseError& e, const Pose2& estimate) {
+  if (segment_.kind == SegmentKind::kChapterPoints) {
+    // MATH.md §3: achieved when inside the window in one tick; missed when
+    // the robot went past it first; k advances in either case.
+    if (std::abs(e.x) <= supervisor_.tolerance_x_m && std::abs(e.y) <= supervisor_.tolerance_y_m &&
+        std::abs(e.h) <= supervisor_.tolerance_h_rad) {
+      ++counters_.achieved;
+      ++knot_;
+      RefreshVirtualPoints(true);
+    } else if (e.x < -supervisor_.tolerance_x_m) {
+      ++counters_.missed;
+      ++knot_;
+      RefreshVirtualPoints(true);
+    }
+    return;
+  }
+  if (num_points_ == 0) return;
+  // Ghost mode: the same test against the next knot once the ghost passed it.
+  const Pose2& knot = points_[0];
+  const double ghost_ahead = (reference_.pose.x - knot.x) * std::cos(knot.h) +
+                             (reference_.pose.y - knot.y) * std::sin(knot.h);
+  if (ghost_ahead < -1e-12) return;
+  const PoseError ek = ComputePoseError(estimate, knot);
+  bool advance = false;
+  if (std::abs(ek.x) <= supervisor_.tolerance_x_m && std::abs(ek.y) <= supervisor_.tolerance_y_m &&
+      std::abs(ek.h) <= supervisor_.tolerance_h_rad) {
+    ++counters_.achieved;
+    advance = true;
+  } else if (ek.x < -supervisor_.tolerance_x_m) {
+    ++counters_.missed;
+    advance = true;
+  }
+  if (advance) {
+    ++knot_;
+    RefreshVirtualPoints(true);
+  }
+}
+
+void Planner::OnArrival(int index, const Pose2& estimate, double t_s) {
+  if (planner_.mode != PlannerMode::kChapter || !target_.active || index != target_.index) return;
+  if (mode_ != MotionMode::kPoint && mode_ != MotionMode::kTrajectory) return;
+  if (index + 1 < num_targets_) {
+    StartLeg(index + 1, estimate, t_s);  // re-anchored at the estimate (chapter)
+    return;
+  }
+  // Last target: hold at (x_T, y_T, ψ), then turn to h_T if asked (MATH.md §3).
+  const Waypoint& goal = targets_[index];
+  target_.ghost_arrived = true;
+  target_.ghost_arrived_t_s = t_s;
+  queue_head_ = queue_size_ = 0;
+  ghost_ = {goal.x_m, goal.y_m, target_.direction_rad};
+  if (goal.has_heading) {
+    PushSegment(MakeTurn(ghost_, goal.h_rad));
+    NextSegment(t_s);
+    tau_ = 0.0;
+  } else {
+    HoldAt(ghost_);
+  }
+  mode_ = MotionMode::kHold;
+}
+
+}  // namespace diffctl

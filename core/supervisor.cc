@@ -1,0 +1,57 @@
+#include "core/supervisor.h"
+
+#include <cmath>
+
+#include "core/pose_error.h"
+
+namespace diffctl {
+
+SupervisorDecision Supervisor::Step(const SupervisorInput& in) {
+  SupervisorDecision out;
+  const TargetStatus& target = in.target;
+  if (target.command_id != command_id_) {  // a new command: forget the old targets
+    command_id_ = target.command_id;
+    confirmed_index_ = -1;
+    watched_index_ = -1;
+  }
+  out.command_id = command_id_;
+  if (!target.active || in.mode == MotionMode::kHalted) return out;
+  if (target.index != watched_index_) {
+    // Targets the ghost left before the robot was seen there (ghost mode).
+    if (target.index - 1 > confirmed_index_) {
+      counters_.unconfirmed += target.index - 1 - confirmed_index_;
+      confirmed_index_ = target.index - 1;
+    }
+    watched_index_ = target.index;
+  }
+  if (target.index <= confirmed_index_) return out;
+
+  const double tolerance = target.target.tolerance_m > 0.0 ? target.target.tolerance_m
+                                                            : params_.arrival_tolerance_m;
+  const Pose2 goal{target.target.x_m, target.target.y_m, in.estimate.h};
+  const double d = std::hypot(goal.x - in.estimate.x, goal.y - in.estimate.y);
+  out.index = target.index;
+  out.distance_m = d;
+  // x_eᵀ: the target in the robot frame; negative once the robot is past it.
+  const double x_e = ComputePoseError(in.estimate, goal).x;
+  const bool reached = d <= tolerance;
+  const bool passed = !reached && x_e < -tolerance && d <= params_.pass_by_distance_m;
+  if (reached || passed) {
+    out.arrived = true;
+    out.passed = passed;
+    confirmed_index_ = target.index;
+    ++counters_.arrivals;
+    if (passed) ++counters_.pass_bys;
+    return out;
+  }
+  // The ghost finished the leg long ago and the robot is not there: abort.
+  if (target.ghost_arrived && params_.arrival_timeout_s > 0.0 &&
+      in.t_s - target.ghost_arrived_t_s > params_.arrival_timeout_s) {
+    out.abort = true;
+    ++counters_.aborts;
+    confirmed_index_ = target.index;  // report once
+  }
+  return out;
+}
+
+}  // namespace diffctl

@@ -1,0 +1,58 @@
+// The supervisor ("distance to target"), run every supervisor.period on a
+// snapshot of the control task's state: arrival, pass-by, the next target,
+// hold after the last one, abort when the robot does not arrive. MATH.md §3,
+// §10 P2. Pure: Step() reads a snapshot and returns a decision that the
+// control cycle applies at its next start.
+#pragma once
+
+#include <cstdint>
+
+#include "core/params.h"
+#include "core/planner.h"
+#include "core/types.h"
+
+namespace diffctl {
+
+struct SupervisorInput {
+  double t_s = 0.0;
+  Pose2 estimate;        // pose estimate of the last control cycle
+  MotionMode mode = MotionMode::kIdle;
+  TargetStatus target;   // what the planner is heading for
+};
+
+struct SupervisorDecision {
+  bool arrived = false;     // the robot arrived at target `index` (event)
+  bool passed = false;      // ... by passing it (x_eᵀ < −d_arr, d ≤ pass_by_distance)
+  bool abort = false;       // halt: the robot did not arrive within arrival_timeout
+  int index = -1;           // the target concerned
+  double distance_m = 0.0;  // d = ‖p_T − p̂‖ at the decision
+  std::uint64_t command_id = 0;
+};
+
+struct SupervisorCounters {
+  std::int64_t arrivals = 0;
+  std::int64_t pass_bys = 0;     // arrivals by passing the target
+  std::int64_t aborts = 0;
+  std::int64_t unconfirmed = 0;  // targets the ghost left before the robot was seen there
+};
+
+class Supervisor {
+ public:
+  explicit Supervisor(const SupervisorParams& params) : params_(params) {}
+
+  /// One supervisor period. Arrival (MATH.md §3): d ≤ d_arr (the target's
+  /// own tolerance, or supervisor.arrival_tolerance), or the target has been
+  /// passed: x_eᵀ < −d_arr and d ≤ supervisor.pass_by_distance.
+  SupervisorDecision Step(const SupervisorInput& in);
+
+  const SupervisorCounters& counters() const { return counters_; }
+
+ private:
+  SupervisorParams params_;
+  SupervisorCounters counters_;
+  std::uint64_t command_id_ = 0;
+  int confirmed_index_ = -1;  // highest target index confirmed for the command
+  int watched_index_ = -1;    // target watched at the previous step
+};
+
+}  // namespace diffctl

@@ -1,0 +1,46 @@
+#include "io/summary_json.h"
+
+namespace diffctl {
+
+nlohmann::ordered_json SummaryToJson(const RunSummary& s) {
+  nlohmann::ordered_json j;
+  j["rms_cross_track_m"] = s.rms_cross_track_m;
+  j["max_cross_track_m"] = s.max_cross_track_m;
+  j["cross_track_samples"] = s.cross_track_samples;
+  j["rms_error_x_m"] = s.rms_error_x_m;
+  j["rms_error_y_m"] = s.rms_error_y_m;
+  j["rms_error_h_rad"] = s.rms_error_h_rad;
+  j["final_position_error_m"] = s.final_position_error_m;
+  j["final_heading_error_rad"] = s.final_heading_error_rad;
+  j["ekf_rmse_xy_m"] = s.ekf_rmse_xy_m;
+  j["ekf_nees_mean"] = s.ekf_nees_mean ? nlohmann::ordered_json(*s.ekf_nees_mean) : nullptr;
+  j["estimator"] = "none: the controller runs on the true pose until the EKF (issue 3)";
+  j["cycles"] = s.cycles;
+  j["physics_steps"] = s.physics_steps;
+  j["supervisor_steps"] = s.supervisor_steps;
+  j["wall_s"] = s.wall_s;
+  j["sim_s"] = s.sim_s;
+  j["realtime_factor"] = s.realtime_factor;
+  j["commands_accepted"] = s.commands_accepted;
+  j["commands_rejected"] = s.commands_rejected;
+  j["rejections"] = s.rejections;
+  j["nonfinite_warnings"] = s.nonfinite_warnings;
+  j["saturated_cycles"] = s.saturated_cycles;
+  j["points_achieved"] = s.points_achieved;
+  j["points_missed"] = s.points_missed;
+  j["arrivals"] = s.arrivals;
+  j["pass_bys"] = s.pass_bys;
+  j["aborts"] = s.aborts;
+  j["unconfirmed_targets"] = s.unconfirmed_targets;
+  auto events = nlohmann::ordered_json::array();
+  for (const ArrivalEvent& e : s.arrival_events) {
+    events.push_back({{"t", e.t_s}, {"index", e.index}, {"distance_m", e.distance_m},
+                      {"true_error_m", e.true_error_m}, {"passed", e.passed}});
+  }
+  j["arrival_events"] = events;
+  j["final_mode"] = s.final_mode;
+  j["final_pose"] = {s.final_pose.x, s.final_pose.y, s.final_pose.h};
+  return j;
+}
+
+}  // namespace diffctl
