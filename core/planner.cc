@@ -532,6 +532,7 @@ const Reference& Planner::Step(double t_s, const Pose2& estimate) {
     if (!segment_done_ && tau_ < SegmentDuration(segment_)) break;
     if (!segment_done_) ghost_ = PoseAt(SegmentDuration(segment_));
     if (segment_.kind == SegmentKind::kPath) ghost_ = path_ring_[0].pose;
+    reference_.twist = {};  // every segment that ends, ends at rest
     segment_done_ = false;
     NextSegment(t_s);
   }

@@ -65,6 +65,12 @@ struct VirtualPointCounters {
   std::int64_t missed = 0;
 };
 
+/// A virtual point (MATH.md §3, eq. 7–8 corrected): the offset (X, Y) rotated
+/// by θ_v into the anchor's frame, then by h₀ into the world, plus (x₀, y₀):
+///   x_p = X cos θ_v − Y sin θ_v,  y_p = X sin θ_v + Y cos θ_v,
+///   x_w = x₀ + x_p cos h₀ − y_p sin h₀,  y_w = y₀ + x_p sin h₀ + y_p cos h₀,  h_w = h₀ + θ_v.
+Pose2 VirtualPoint(const Pose2& anchor, double theta_v, double along_m, double left_m);
+
 class Planner {
  public:
   static constexpr int kVirtualPointWindow = 16;  // points exposed for display
