@@ -26,7 +26,9 @@ LimitedTwist LimitTwist(const LimitsParams& limits, const DriveGeometry& geometr
     if (std::abs(cmd.w) > limits.w_max_radps) scale = std::min(scale, limits.w_max_radps / std::abs(cmd.w));
     out.clamped = scale < 1.0;
     const double fastest_wheel_mps = std::abs(cmd.v) + std::abs(cmd.w) * half_track;
-    if (fastest_wheel_mps * scale > wheel_max_mps) {
+    // Compare factors, not fastest·scale with the limit: when v_max = Rω_w,max
+    // the product can round above the limit and flag a saturation that is not.
+    if (fastest_wheel_mps > 0.0 && wheel_max_mps / fastest_wheel_mps < scale) {
       scale = wheel_max_mps / fastest_wheel_mps;
       out.wheel_saturated = true;
     }
@@ -40,7 +42,9 @@ LimitedTwist LimitTwist(const LimitsParams& limits, const DriveGeometry& geometr
   if (std::abs(v) + std::abs(w) * half_track > wheel_max_mps) {
     const double w_lim = wheel_max_mps / half_track;  // 2Rω_w,max/L
     w = std::clamp(w, -w_lim, w_lim);
-    const double v_lim = wheel_max_mps - std::abs(w) * half_track;
+    // ≥ 0: with ω at w_lim the difference can round to −1 ulp, and std::clamp
+    // with lo > hi is undefined (in practice it flipped the sign of v).
+    const double v_lim = std::max(0.0, wheel_max_mps - std::abs(w) * half_track);
     v = std::clamp(v, -v_lim, v_lim);
     out.wheel_saturated = true;
   }
