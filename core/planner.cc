@@ -59,6 +59,7 @@ Planner::Planner(const Params& p)
 }
 
 void Planner::Clear() {
+  last_x_e_ = 0.0;
   queue_head_ = queue_size_ = 0;
   target_ = {};
   target_.command_id = ++command_id_;
@@ -546,10 +547,8 @@ const Reference& Planner::Step(double t_s, const Pose2& estimate) {
   Reference& ref = reference_;
   ref.pose = PoseAt(tau_);
   if (planner_.mode == PlannerMode::kGhost && moving_segment && planner_.leash_m > 0.0) {
-    const double c = segment_.kind == SegmentKind::kLine ? segment_.cos_dir : std::cos(ref.pose.h);
-    const double s = segment_.kind == SegmentKind::kLine ? segment_.sin_dir : std::sin(ref.pose.h);
-    const double along = (ref.pose.x - estimate.x) * c + (ref.pose.y - estimate.y) * s;
-    rate_target = std::clamp(1.0 - (along - planner_.leash_m) / planner_.leash_m, 0.0, 1.0);
+    // x_e of the previous cycle (Observe): how far the ghost is ahead.
+    rate_target = std::clamp(1.0 - (last_x_e_ - planner_.leash_m) / planner_.leash_m, 0.0, 1.0);
   }
   const double slew = dt / kLeashSlew_s;
   leash_rate_ = std::clamp(rate_target, leash_rate_ - slew, leash_rate_ + slew);
@@ -618,6 +617,7 @@ const Reference& Planner::Step(double t_s, const Pose2& estimate) {
 }
 
 void Planner::Observe(const PoseError& e, const Pose2& estimate) {
+  last_x_e_ = e.x;
   if (segment_.kind == SegmentKind::kChapterPoints) {
     // MATH.md §3: achieved when inside the window in one tick; missed when
     // the robot went past it first; k advances in either case.

@@ -172,6 +172,7 @@ class Planner {
   double tau_ = 0.0;          // profile time within it [s] (slowed by the leash)
   bool segment_done_ = false; // a segment that ends by its own rule has ended
   double leash_rate_ = 1.0;   // dτ/dt
+  double last_x_e_ = 0.0;     // [m] x_e of the previous cycle, for the leash
   double last_t_ = 0.0;
   Pose2 ghost_;               // integrated pose for velocity segments
   Reference reference_;

@@ -13,7 +13,13 @@ inline constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
 /// Wraps an angle to [-π, π): wrap(a) = a − 2π·floor((a + π)/2π). MATH.md §1.
 /// A non-finite input stays non-finite (callers detect it).
-inline double WrapAngle(double a_rad) { return a_rad - kTwoPi * std::floor((a_rad + kPi) / kTwoPi); }
+inline double WrapAngle(double a_rad) {
+  double r = a_rad - kTwoPi * std::floor((a_rad + kPi) / kTwoPi);
+  // Rounding can land one ulp outside near ±π (e.g. a = π − 1 ulp gives −π − 1 ulp).
+  if (r < -kPi) r += kTwoPi;
+  if (r >= kPi) r -= kTwoPi;
+  return r;
+}
 
 /// Pose of the axle midpoint in the world frame.
 struct Pose2 {

@@ -285,7 +285,7 @@ TEST(WrapAngleTest, HandValuesAndThePiBoundary) {
 // outside [−π, π), and wrapping that again gives π − ulp (not idempotent).
 // Fix: after the formula, add 2π if r < −π (and subtract 2π if r ≥ π).
 // Enable this test when WrapAngle is fixed.
-TEST(WrapAngleTest, DISABLED_OneUlpBelowPiStaysInRange) {
+TEST(WrapAngleTest, OneUlpBelowPiStaysInRange) {
   const double a = std::nextafter(kPi, 0.0);
   const double w = WrapAngle(a);
   EXPECT_GE(w, -kPi);

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/pose_error.h"
 #include "tests/core/alloc_guard.h"
 #include "tests/core/test_util.h"
 
@@ -249,7 +250,10 @@ TEST(PlannerTest, LeashStopsTheGhostWhenTheRobotDoesNotFollow) {
   // The robot stays at the origin (a blocked robot): the ghost slows from
   // x_e = x_l and stands still by x_e = 2 x_l (MATH.md §3), plus the slew of
   // the leash rate (0.5 s at up to 0.3 m/s) and the ramp.
-  for (int k = 0; k < 2000; ++k) planner.Step(k * 0.01, {});
+  for (int k = 0; k < 2000; ++k) {
+    const Reference& r = planner.Step(k * 0.01, {});
+    planner.Observe(ComputePoseError({}, r.pose), {});
+  }
   const double lead = planner.reference().pose.x;
   EXPECT_GT(lead, p.planner.leash_m);
   EXPECT_LT(lead, 2.0 * p.planner.leash_m + 0.3 * 0.5);

@@ -1,0 +1,98 @@
+// Benchmarks of the planner and of one whole control cycle (DESIGN.md §1,
+// as far as it exists), on the commands a robot spends its time in.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <vector>
+
+#include "core/control_cycle.h"
+#include "core/kinematics.h"
+#include "core/planner.h"
+
+namespace diffctl {
+namespace {
+
+std::vector<Waypoint> FigureEight(int n, double a) {
+  std::vector<Waypoint> pts;
+  for (int i = 0; i <= n; ++i) {
+    const double t = 2.0 * kPi * i / n;
+    pts.push_back({a * std::sin(t), a * std::sin(t) * std::cos(t), 0.0, false, 0.0});
+  }
+  return pts;
+}
+
+Command MakeCommand(int which, const std::vector<Waypoint>& path) {
+  Command c;
+  if (which == 0) {
+    c.type = CommandType::kSetVelocity;
+    c.v_mps = 0.3;
+    c.angle_rad = 0.2;
+  } else {
+    c.type = CommandType::kFollowPath;
+    c.v_mps = 0.3;
+    c.points = path;
+  }
+  return c;
+}
+
+// Planner::Step alone, robot on the reference. Arg 0: set_velocity, 1: follow_path.
+void BM_Planner(benchmark::State& state) {
+  Params p;
+  p.controller.period_s = 0.001;
+  const std::vector<Waypoint> path = FigureEight(400, 1.2);
+  Planner planner(p);
+  Pose2 robot{0.0, 0.0, kPi / 4};
+  planner.Accept(MakeCommand(static_cast<int>(state.range(0)), path), robot, 0.0);
+  double t = 0.0;
+  for (auto _ : state) {
+    const Reference& r = planner.Step(t, robot);
+    benchmark::DoNotOptimize(r);
+    robot = r.pose;
+    t += 0.001;
+    if (planner.mode() == MotionMode::kHold) {  // restart the lap, outside the timing
+      state.PauseTiming();
+      planner.Accept(MakeCommand(1, path), robot, t);
+      state.ResumeTiming();
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_Planner)->Arg(0)->Arg(1);
+
+// ControlCycle::Step: planner, pose error, law, limits, virtual-point events
+// and the record; the plant is an ideal unicycle (not timed apart). Arg as above.
+void BM_ControlCycle(benchmark::State& state) {
+  Params p;
+  p.controller.period_s = 0.001;
+  const std::vector<Waypoint> path = FigureEight(400, 1.2);
+  ControlCycle cycle(p);
+  Pose2 pose{0.0, 0.0, kPi / 4};
+  const Command first[] = {MakeCommand(static_cast<int>(state.range(0)), path)};
+  CycleInput in;
+  in.commands = first;
+  in.pose = pose;
+  cycle.Step(in);
+  in.commands = {};
+  double t = 0.001;
+  for (auto _ : state) {
+    in.t_s = t;
+    in.pose = pose;
+    const CycleRecord& r = cycle.Step(in);
+    benchmark::DoNotOptimize(r);
+    pose = IntegrateUnicycle(pose, r.desired, 0.001);
+    t += 0.001;
+    if (cycle.planner().mode() == MotionMode::kHold) {
+      state.PauseTiming();
+      const Command again[] = {MakeCommand(1, path)};
+      in.commands = again;
+      cycle.Step(in);
+      in.commands = {};
+      state.ResumeTiming();
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_ControlCycle)->Arg(0)->Arg(1);
+
+}  // namespace
+}  // namespace diffctl
