@@ -32,7 +32,7 @@ struct Scenario {
   std::string config_path;  // resolved `config:` (empty: built-in defaults)
   double duration_s = 10.0;
   std::uint64_t seed = 1;
-  Params params;            // config + the scenario's overrides
+  Params params;  // config + the scenario's overrides
   PlantSpec plant;
   VisionSpec vision;
   std::vector<TimedCommand> commands;  // sorted by t (stable)
@@ -40,15 +40,24 @@ struct Scenario {
   // Owns the point lists that commands[i].command.points view (shared so that
   // copies of a Scenario keep the views valid).
   std::vector<std::shared_ptr<const std::vector<Waypoint>>> point_storage;
+  // One line per key that was set explicitly (in the config file or the
+  // scenario) but has no effect in this version yet, e.g.
+  // "controller.kv = 3 has no effect yet (MRAC arrives with issue 4)".
+  std::vector<std::string> warnings;
 };
 
 /// Loads a robot + controller config (profiles/*.yaml) over the built-in
 /// defaults. Throws ConfigError.
 Params LoadConfigFile(const std::string& path);
 
-/// Loads a scenario: its `config:` (relative to the repo root or to the
-/// scenario file), then its overrides, plant, vision, commands and events.
-/// Throws ConfigError.
+/// Same, and appends to `warnings` (when not null) one line per key that was
+/// set explicitly but has no effect in this version yet.
+Params LoadConfigFile(const std::string& path, std::vector<std::string>* warnings);
+
+/// Loads a scenario: its `config:` (tried relative to the scenario file's
+/// directory, then the current directory, then DIFFCTL_SOURCE_DIR), then its
+/// overrides (merged key by key), plant, vision, commands (each checked with
+/// ValidateCommand) and events. Fills `warnings`. Throws ConfigError.
 Scenario LoadScenarioFile(const std::string& path);
 
 /// Same, from text; `name` stands for the file in messages and `base_dir`
@@ -56,5 +65,7 @@ Scenario LoadScenarioFile(const std::string& path);
 Scenario LoadScenarioText(const std::string& text, const std::string& name,
                           const std::string& base_dir);
 Params LoadConfigText(const std::string& text, const std::string& name);
+Params LoadConfigText(const std::string& text, const std::string& name,
+                      std::vector<std::string>* warnings);
 
 }  // namespace diffctl

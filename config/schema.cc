@@ -1,0 +1,644 @@
+#include "config/schema.h"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <optional>
+#include <type_traits>
+#include <utility>
+
+namespace diffctl {
+
+bool Bounds::Contains(double x) const {
+  const bool lo_ok = lo_open ? x > lo : x >= lo;
+  const bool hi_ok = hi_open ? x < hi : x <= hi;
+  return lo_ok && hi_ok;
+}
+
+Bounds OpenClosed(double lo, double hi) { return {lo, hi, true, false}; }
+Bounds Closed(double lo, double hi) { return {lo, hi, false, false}; }
+Bounds Open(double lo, double hi) { return {lo, hi, true, true}; }
+Bounds AnyFinite() { return {}; }
+
+namespace {
+
+// ---- Field access: from the C++ type of a member to a ConfigValue and back.
+
+template <typename T>
+struct IsStdArray : std::false_type {};
+template <typename T, std::size_t N>
+struct IsStdArray<std::array<T, N>> : std::true_type {};
+
+template <typename T>
+struct IsOptional : std::false_type {};
+template <typename T>
+struct IsOptional<std::optional<T>> : std::true_type {};
+
+// The key type and list length that a field's C++ type implies.
+template <typename T>
+constexpr KeyType TypeOf() {
+  if constexpr (std::is_same_v<T, double>) {
+    return KeyType::kNumber;
+  } else if constexpr (std::is_same_v<T, bool>) {
+    return KeyType::kBool;
+  } else if constexpr (std::is_same_v<T, int>) {
+    return KeyType::kInteger;
+  } else if constexpr (std::is_enum_v<T>) {
+    return KeyType::kEnum;
+  } else if constexpr (std::is_same_v<T, Pose2> || IsStdArray<T>::value) {
+    return KeyType::kNumberList;
+  } else if constexpr (std::is_same_v<T, std::optional<double>>) {
+    return KeyType::kNumberOrAuto;
+  } else {
+    static_assert(IsOptional<T>::value, "unsupported field type");
+    return KeyType::kListOrAuto;
+  }
+}
+
+template <typename T>
+constexpr int LengthOf() {
+  if constexpr (std::is_same_v<T, Pose2>) {
+    return 3;
+  } else if constexpr (IsStdArray<T>::value) {
+    return static_cast<int>(std::tuple_size_v<T>);
+  } else if constexpr (IsOptional<T>::value) {
+    return LengthOf<typename T::value_type>();
+  } else {
+    return 1;
+  }
+}
+
+template <typename T>
+ConfigValue ToValue(const T& field) {
+  ConfigValue v;
+  if constexpr (std::is_same_v<T, Pose2>) {
+    v.numbers = {field.x, field.y, field.h};
+  } else if constexpr (IsStdArray<T>::value) {
+    v.numbers.assign(field.begin(), field.end());
+  } else if constexpr (IsOptional<T>::value) {
+    if (field.has_value()) {
+      v = ToValue(*field);
+    } else {
+      v.is_auto = true;
+    }
+  } else {
+    v.numbers = {static_cast<double>(field)};
+  }
+  return v;
+}
+
+template <typename T>
+void FromValue(const ConfigValue& v, T* field) {
+  if constexpr (std::is_same_v<T, Pose2>) {
+    *field = {v.numbers[0], v.numbers[1], v.numbers[2]};
+  } else if constexpr (IsStdArray<T>::value) {
+    for (std::size_t i = 0; i < field->size(); ++i) {
+      (*field)[i] = static_cast<typename T::value_type>(v.numbers[i]);
+    }
+  } else if constexpr (IsOptional<T>::value) {
+    if (v.is_auto) {
+      field->reset();
+    } else {
+      typename T::value_type inner{};
+      FromValue(v, &inner);
+      *field = inner;
+    }
+  } else if constexpr (std::is_same_v<T, bool>) {
+    *field = v.numbers[0] != 0.0;
+  } else {
+    *field = static_cast<T>(v.numbers[0]);  // integers and enum indices are exact
+  }
+}
+
+// `Access` is a captureless generic lambda `(auto& scenario) -> auto&`
+// returning the member; C++20 lets us default-construct it inside the
+// function pointers below.
+template <typename Access>
+using FieldType = std::remove_cvref_t<decltype(std::declval<Access>()(std::declval<Scenario&>()))>;
+
+struct Row {
+  std::string_view path;
+  std::string_view unit;
+  Bounds bounds;
+  std::string_view doc;
+  Availability availability;
+  std::vector<std::string_view> choices = {};
+  std::vector<int> allowed_integers = {};
+};
+
+template <typename Access>
+KeySpec MakeKey(Access, std::string_view field, Row row) {
+  using T = FieldType<Access>;
+  KeySpec key;
+  key.path = row.path;
+  key.field = field;
+  key.value.type = TypeOf<T>();
+  key.value.length = LengthOf<T>();
+  key.value.choices = std::move(row.choices);
+  key.value.allowed_integers = std::move(row.allowed_integers);
+  key.value.bounds = row.bounds;
+  key.value.unit = row.unit;
+  key.value.name = row.path.substr(row.path.rfind('.') + 1);
+  key.doc = row.doc;
+  key.availability = row.availability;
+  key.scope = row.path.starts_with("plant.") || row.path.starts_with("vision.")
+                  ? KeyScope::kScenario
+                  : KeyScope::kConfig;
+  key.read = [](const Scenario& s) { return ToValue(Access{}(s)); };
+  key.write = [](Scenario* s, const ConfigValue& v) { FromValue(v, &Access{}(*s)); };
+  return key;
+}
+
+// The member of Scenario a key fills, as an accessor plus its spelling.
+#define DIFFCTL_FIELD(member)               \
+  [](auto& s) -> auto& { return s.member; } \
+  , #member
+
+// Availability of keys. In effect since issue 2, or pending with the issue
+// that brings it; `what` completes "(<what> arrives with issue N)".
+constexpr Availability kNow{2, true, ""};
+constexpr Availability kDynamics{4, false, "the dynamic robot model"};
+constexpr Availability kMotor{4, false, "the motor model"};
+constexpr Availability kMrac{4, false, "MRAC"};
+constexpr Availability kEncoder{3, false, "encoder odometry"};
+constexpr Availability kEkf{3, false, "the EKF"};
+constexpr Availability kBandwidth{5, false, "bandwidth gain scheduling"};
+constexpr Availability kRealTime{6, false, "the real-time host"};
+constexpr Availability kWatchdog{7, false, "the command watchdog"};
+constexpr Availability kDynamicPlant{4, false, "the dynamic plant"};
+constexpr Availability kOdometryPlant{3, false, "the encoder and odometry simulation"};
+constexpr Availability kCamera{3, false, "the simulated camera"};
+
+std::vector<KeySpec> BuildSchema() {
+  std::vector<KeySpec> k;
+  // robot: MATH.md §4 "Robot defaults".
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.mass_kg),
+                      {"robot.mass", "kg", OpenClosed(0, 1000), "mass m of the robot", kDynamics}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.inertia_kgm2),
+                      {"robot.inertia", "kg·m²", OpenClosed(0, 1000),
+                       "yaw inertia I about the axle midpoint", kDynamics}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.wheel_radius_m),
+                      {"robot.wheel_radius", "m", OpenClosed(0, 1), "wheel radius R", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.track_width_m),
+                      {"robot.track_width", "m", OpenClosed(0, 10),
+                       "track width L, the full distance between the wheels", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.wheel_inertia_kgm2),
+                      {"robot.wheel_inertia", "kg·m²", Closed(0, 10),
+                       "J_w = J_wheel + N² J_rotor, per wheel", kDynamics}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.linear_damping_Nspm),
+                      {"robot.linear_damping", "N·s/m", Closed(0, 1e4),
+                       "linear damping d_v of the body", kDynamics}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.angular_damping_Nms),
+                      {"robot.angular_damping", "N·m·s", Closed(0, 1e3),
+                       "angular damping d_ω of the body", kDynamics}));
+
+  // motor: MATH.md §4 "Motor defaults".
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.supply_voltage_V),
+                      {"motor.supply_voltage", "V", OpenClosed(0, 1000),
+                       "H-bridge supply V_s (100 % duty)", kMotor}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.motor.gear_ratio),
+      {"motor.gear_ratio", "motor turns/wheel turn", OpenClosed(0, 1e4), "gear ratio N", kMotor}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.torque_constant_NmpA),
+                      {"motor.torque_constant", "N·m/A", OpenClosed(0, 100),
+                       "torque constant k_M of the true motor", kMotor}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.back_emf_constant_Vspr),
+                      {"motor.back_emf_constant", "V·s/rad", OpenClosed(0, 100),
+                       "back-EMF constant k_E of the true motor", kMotor}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.motor.resistance_ohm),
+              {"motor.resistance", "Ω", OpenClosed(0, 1e4), "armature resistance R_a", kMotor}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.inductance_H),
+                      {"motor.inductance", "H", Closed(0, 10),
+                       "armature inductance L_a (0: current follows voltage at once)", kMotor}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.current_limit_A),
+                      {"motor.current_limit", "A", OpenClosed(0, 1000),
+                       "driver current limit I_max (the chapter's I_max)", kMotor}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.motor.current_constant_ApNm),
+      {"motor.current_constant", "A/(N·m)", OpenClosed(0, 1e6),
+       "controller's current constant k_i at the motor shaft (0.487 A/mN·m = 487)", kMotor}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.efficiency),
+                      {"motor.efficiency", "", OpenClosed(0, 1), "gearbox efficiency η", kMotor}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.viscous_friction_Nms),
+                      {"motor.viscous_friction", "N·m·s", Closed(0, 100),
+                       "viscous friction b_w at the wheel", kMotor}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.coulomb_friction_Nm),
+                      {"motor.coulomb_friction", "N·m", Closed(0, 100),
+                       "Coulomb friction τ_c at the wheel", kMotor}));
+
+  // encoder: MATH.md §6.
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.encoder.pulses_per_rev),
+                      {"encoder.pulses_per_rev", "1/motor turn", Closed(1, 1e7),
+                       "encoder pulses per motor revolution, before quadrature", kEncoder}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.encoder.quadrature), {"encoder.quadrature",
+                                                                 "edges/pulse",
+                                                                 Closed(1, 4),
+                                                                 "edges counted per pulse",
+                                                                 kEncoder,
+                                                                 {},
+                                                                 {1, 2, 4}}));
+
+  // limits: MATH.md §2 clamps, §9 wheel saturation.
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.limits.v_max_mps),
+      {"limits.v_max", "m/s", OpenClosed(0, 100), "|v| limit of commands and of the law", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.limits.w_max_radps),
+                      {"limits.w_max", "rad/s", OpenClosed(0, 1000),
+                       "|ω| limit of commands and of the law", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.limits.wheel_speed_max_radps),
+                      {"limits.wheel_speed_max", "rad/s", OpenClosed(0, 1e4),
+                       "|ω_wheel| limit of each wheel", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.limits.accel_max_mps2),
+                      {"limits.accel_max", "m/s²", OpenClosed(0, 1000),
+                       "linear acceleration the motors can give", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.limits.angular_accel_max_radps2),
+                      {"limits.angular_accel_max", "rad/s²", OpenClosed(0, 1e4),
+                       "angular acceleration the motors can give", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.limits.saturation),
+                      {"limits.saturation",
+                       "",
+                       {},
+                       "what survives wheel-speed saturation (MATH.md §9)",
+                       kNow,
+                       {"keep_turn_rate", "keep_curvature"}}));
+
+  // controller: MATH.md §2 (outer law), §5 (MRAC).
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.period_s),
+                      {"controller.period", "s", Closed(1e-4, 1), "control period T_c", kNow}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.controller.law), {"controller.law",
+                                                     "",
+                                                     {},
+                                                     "form of the tracking law (MATH.md §2)",
+                                                     kNow,
+                                                     {"chapter", "kanayama", "pure_pursuit"}}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.gains),
+                      {"controller.gains",
+                       "",
+                       {},
+                       "manual: kx, ky, kh as given; bandwidth: scheduled with speed",
+                       kNow,
+                       {"manual", "bandwidth"}}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.kx),
+                      {"controller.kx", "1/s", OpenClosed(0, 100), "K_x, along-track gain", kNow}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.controller.ky),
+              {"controller.ky", "1/m²", OpenClosed(0, 1e6), "K_y, cross-track gain", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.kh),
+                      {"controller.kh", "1/s", OpenClosed(0, 1000),
+                       "K_h, heading gain (kanayama form: K_θ [1/m])", kNow}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.controller.bandwidth),
+              {"controller.bandwidth", "rad/s", OpenClosed(0, 1000),
+               "ω_n of the outer loop under bandwidth gains; auto: from the robot (MATH.md §10 P9)",
+               kBandwidth}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.controller.damping),
+      {"controller.damping", "", OpenClosed(0, 10), "ζ under bandwidth gains", kBandwidth}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.longitudinal_bandwidth),
+                      {"controller.longitudinal_bandwidth", "1/s", OpenClosed(0, 100),
+                       "K_x under bandwidth gains", kBandwidth}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.adaptive),
+                      {"controller.adaptive", "", {}, "MRAC adaptation on/off", kMrac}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.reference_bandwidth),
+                      {"controller.reference_bandwidth", "1/s", OpenClosed(0, 1e4),
+                       "a_m of the reference model", kMrac}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.controller.kv),
+              {"controller.kv", "N·s/m", OpenClosed(0, 1e6), "K_v, speed error gain", kMrac}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.controller.kw),
+              {"controller.kw", "N·m·s", OpenClosed(0, 1e6), "K_ω, turn-rate error gain", kMrac}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.controller.epsilon),
+              {"controller.epsilon", "", Closed(0, 1e9), "adaptation gains ε₁..ε₄", kMrac}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.theta_min),
+                      {"controller.theta_min", "", Closed(0, 1e9),
+                       "lower bounds of θ₁..θ₄; auto: [0.25, 0, 0.25, 0] × nominal", kMrac}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.theta_max),
+                      {"controller.theta_max", "", OpenClosed(0, 1e9),
+                       "upper bounds of θ₁..θ₄; auto: 4 × nominal", kMrac}));
+
+  // planner: MATH.md §3, §9, §10 P1-P2.
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.mode),
+                      {"planner.mode",
+                       "",
+                       {},
+                       "ghost: moving reference; chapter: jumping virtual points",
+                       kNow,
+                       {"ghost", "chapter"}}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.planner.spacing_m),
+              {"planner.spacing", "m", OpenClosed(0, 10), "Δs between virtual points", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.accel_mps2),
+                      {"planner.accel", "m/s²", OpenClosed(0, 1000),
+                       "A_r of the ghost; auto: limits.accel_max / 1.2", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.turn_rate_radps),
+                      {"planner.turn_rate", "rad/s", OpenClosed(0, 1000),
+                       "Ω of in-place turns; auto: limits.w_max / 1.2", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.turn_accel_radps2),
+                      {"planner.turn_accel", "rad/s²", OpenClosed(0, 1e4),
+                       "α of in-place turns; auto: limits.angular_accel_max / 1.2", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.turn_in_place_threshold_rad),
+                      {"planner.turn_in_place_threshold", "rad", Closed(0, kPi),
+                       "|θ_v| above this: turn in place first", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.speed_mps),
+                      {"planner.speed", "m/s", OpenClosed(0, 100),
+                       "v_f of set_point and set_trajectory legs", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.leash_m),
+                      {"planner.leash", "m", OpenClosed(0, 100),
+                       "x_l: the ghost waits when the robot lags more", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.max_path_points),
+                      {"planner.max_path_points", "", Closed(2, 1e7),
+                       "capacity of follow_path (allocated once)", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.max_trajectory_points),
+                      {"planner.max_trajectory_points", "", Closed(1, 1e6),
+                       "capacity of set_trajectory (allocated once)", kNow}));
+
+  // supervisor: MATH.md §3.
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.period_s),
+                      {"supervisor.period", "s", Closed(1e-4, 10), "supervisor period T_s", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.arrival_tolerance_m),
+                      {"supervisor.arrival_tolerance", "m", OpenClosed(0, 10),
+                       "d_arr, default arrival distance of a target", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.tolerance_x_m),
+                      {"supervisor.tolerance_x", "m", OpenClosed(0, 10),
+                       "|x_e| window of an achieved virtual point", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.tolerance_y_m),
+                      {"supervisor.tolerance_y", "m", OpenClosed(0, 10),
+                       "|y_e| window of an achieved virtual point", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.tolerance_h_rad),
+                      {"supervisor.tolerance_h", "rad", OpenClosed(0, kPi),
+                       "|h_e| window of an achieved virtual point", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.pass_by_distance_m),
+                      {"supervisor.pass_by_distance", "m", Closed(0, 10),
+                       "a passed-by target counts as arrived only this close", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.heading_tolerance_rad),
+                      {"supervisor.heading_tolerance", "rad", OpenClosed(0, kPi),
+                       "the final turn to h is done within this", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.arrival_timeout_s),
+                      {"supervisor.arrival_timeout", "s", Closed(0, 1e6),
+                       "abort when not arrived this long after the ghost; 0: never", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.command_timeout_s),
+                      {"supervisor.command_timeout", "s", Closed(0, 1000),
+                       "velocity-command watchdog; 0: off", kWatchdog}));
+
+  // ekf: MATH.md §7, §7.1.
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.model),
+                      {"ekf.model",
+                       "",
+                       {},
+                       "bias: 6-state bias-augmented filter; pose: 3-state",
+                       kEkf,
+                       {"bias", "pose"}}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.ekf.slip_k),
+      {"ekf.slip_k", "", Closed(0, 1), "k_s, wheel-travel noise proportional to travel", kEkf}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.ekf.odometry_k_m),
+              {"ekf.odometry_k", "m", Closed(0, 1), "k_d, wheel-travel variance per metre", kEkf}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.ekf.odometry_sigma0_m),
+              {"ekf.odometry_sigma0", "m", Closed(0, 1), "σ₀, wheel-travel noise floor", kEkf}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.ekf.process_noise),
+      {"ekf.process_noise", "", Closed(0, 1), "q_a = q_g, pose process noise per 10 ms", kEkf}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.bias_prior),
+                      {"ekf.bias_prior", "", Closed(0, 1), "prior σ of a_L, a_R, g", kEkf}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.bias_walk),
+                      {"ekf.bias_walk", "", Closed(0, 1), "random walk of the biases", kEkf}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.ekf.vision_sigma_xy_m),
+      {"ekf.vision_sigma_xy", "m", OpenClosed(0, 10), "camera σ of x and y assumed", kEkf}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.ekf.vision_sigma_h_rad),
+      {"ekf.vision_sigma_h", "rad", OpenClosed(0, kPi), "camera σ of the heading assumed", kEkf}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.gate_probability),
+                      {"ekf.gate_probability", "", Open(0, 1), "χ² gate of camera fixes", kEkf}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.reinit_after_rejections),
+                      {"ekf.reinit_after_rejections", "", Closed(1, 1000),
+                       "re-initialise from the camera after this many rejections in a row", kEkf}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.ekf.history_s),
+      {"ekf.history_s", "s", Closed(0, 10), "ring length for latency-compensated fusion", kEkf}));
+
+  // runtime: the real-time host (issue 6) and the simulator's physics rate.
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.runtime.policy),
+      {"runtime.policy", "", {}, "scheduling policy of the tasks", kRealTime, {"fifo", "other"}}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.priorities[0]),
+                      {"runtime.priorities.control", "", Closed(1, 99),
+                       "priority of the control task", kRealTime}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.priorities[1]),
+                      {"runtime.priorities.supervisor", "", Closed(1, 99),
+                       "priority of the supervisor task", kRealTime}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.runtime.priorities[2]),
+      {"runtime.priorities.vision", "", Closed(1, 99), "priority of the vision task", kRealTime}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.priorities[3]),
+                      {"runtime.priorities.command", "", Closed(1, 99),
+                       "priority of the command task", kRealTime}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.priorities[4]),
+                      {"runtime.priorities.telemetry", "", Closed(1, 99),
+                       "priority of the telemetry task", kRealTime}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.cpu_affinity),
+                      {"runtime.cpu_affinity", "", Closed(-1, 1023),
+                       "CPU the control task is pinned to; -1: no pinning", kRealTime}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.lock_memory),
+                      {"runtime.lock_memory", "", {}, "mlockall at start", kRealTime}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.runtime.physics_rate_hz),
+              {"runtime.physics_rate", "Hz", Closed(10, 1e5), "simulator plant step rate", kNow}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.runtime.overrun_policy), {"runtime.overrun_policy",
+                                                             "",
+                                                             {},
+                                                             "what a control-period overrun does",
+                                                             kRealTime,
+                                                             {"warn", "halt"}}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.overrun_halt_after),
+                      {"runtime.overrun_halt_after", "", Closed(1, 1e6),
+                       "overruns in a row before halt (overrun_policy: halt)", kRealTime}));
+
+  // field: set_point targets must lie inside it.
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.field.x_min_m),
+                      {"field.x_min", "m", Closed(-1e4, 1e4), "lower x edge of the field", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.field.x_max_m),
+                      {"field.x_max", "m", Closed(-1e4, 1e4), "upper x edge of the field", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.field.y_min_m),
+                      {"field.y_min", "m", Closed(-1e4, 1e4), "lower y edge of the field", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.field.y_max_m),
+                      {"field.y_max", "m", Closed(-1e4, 1e4), "upper y edge of the field", kNow}));
+
+  // plant (scenario only): the true robot, DESIGN.md §6.
+  k.push_back(MakeKey(DIFFCTL_FIELD(plant.model), {"plant.model",
+                                                   "",
+                                                   {},
+                                                   "kinematic: ideal unicycle; dynamic: MATH.md §4",
+                                                   kNow,
+                                                   {"kinematic", "dynamic"}}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(plant.mass_scale), {"plant.mass_scale", "", OpenClosed(0, 100),
+                                                "true mass = scale × robot.mass", kDynamicPlant}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(plant.inertia_scale),
+                      {"plant.inertia_scale", "", OpenClosed(0, 100),
+                       "true inertia = scale × robot.inertia", kDynamicPlant}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(plant.wheel_radius_scale),
+                      {"plant.wheel_radius_scale", "", OpenClosed(0, 10),
+                       "[left, right] true radius = scale × robot.wheel_radius", kOdometryPlant}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(plant.track_width_scale),
+                      {"plant.track_width_scale", "", OpenClosed(0, 10),
+                       "true track = scale × robot.track_width", kOdometryPlant}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(plant.wheel_slip_sigma),
+              {"plant.wheel_slip_sigma", "", Closed(0, 1),
+               "multiplicative noise on each wheel's travel, per physics step", kOdometryPlant}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(plant.initial_pose),
+              {"plant.initial_pose", "m, m, rad", Closed(-1e4, 1e4), "[x, y, h] at t = 0", kNow}));
+
+  // vision (scenario only): the simulated camera.
+  k.push_back(MakeKey(DIFFCTL_FIELD(vision.enabled),
+                      {"vision.enabled", "", {}, "simulate the overhead camera", kCamera}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(vision.rate_hz),
+                      {"vision.rate_hz", "Hz", OpenClosed(0, 1e4), "frame rate", kCamera}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(vision.sigma_xy_m),
+                      {"vision.sigma_xy", "m", Closed(0, 10), "true noise σ of x and y", kCamera}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(vision.sigma_h_rad), {"vision.sigma_h", "rad", Closed(0, kPi),
+                                                          "true noise σ of the heading", kCamera}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(vision.latency_s),
+                      {"vision.latency_s", "s", Closed(0, 10),
+                       "capture-to-delivery delay (samples carry their capture time)", kCamera}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(vision.drop_probability),
+      {"vision.drop_probability", "", Closed(0, 1), "probability that a frame is lost", kCamera}));
+  return k;
+}
+
+#undef DIFFCTL_FIELD
+
+// "1e+09" → "1e9", "1e-06" → "1e-6".
+std::string TidyExponent(std::string s) {
+  const auto e = s.find('e');
+  if (e == std::string::npos) return s;
+  std::string mantissa = s.substr(0, e);
+  std::string exponent = s.substr(e + 1);
+  bool negative = false;
+  if (!exponent.empty() && (exponent[0] == '+' || exponent[0] == '-')) {
+    negative = exponent[0] == '-';
+    exponent.erase(0, 1);
+  }
+  while (exponent.size() > 1 && exponent[0] == '0') exponent.erase(0, 1);
+  return mantissa + "e" + (negative ? "-" : "") + exponent;
+}
+
+// "0 < kx <= 100"; integers are written out in full ("10000000").
+std::string BoundsText(const Bounds& b, std::string_view name, bool integer = false) {
+  const bool has_lo = std::isfinite(b.lo);
+  const bool has_hi = std::isfinite(b.hi);
+  const std::string n(name);
+  auto FormatNumber = [integer](double x) {
+    return integer ? std::to_string(static_cast<long long>(x)) : diffctl::FormatNumber(x);
+  };
+  if (!has_lo && !has_hi) return "any finite " + n;
+  if (!has_lo) return n + (b.hi_open ? " < " : " <= ") + FormatNumber(b.hi);
+  if (!has_hi) return n + (b.lo_open ? " > " : " >= ") + FormatNumber(b.lo);
+  return FormatNumber(b.lo) + (b.lo_open ? " < " : " <= ") + n + (b.hi_open ? " < " : " <= ") +
+         FormatNumber(b.hi);
+}
+
+}  // namespace
+
+std::string FormatNumber(double x) {
+  if (std::isnan(x)) return ".nan";
+  if (std::isinf(x)) return x > 0 ? ".inf" : "-.inf";
+  char buf[64];
+  const auto result = std::to_chars(buf, buf + sizeof buf, x);
+  return TidyExponent(std::string(buf, result.ptr));
+}
+
+const std::vector<KeySpec>& Schema() {
+  static const std::vector<KeySpec> schema = BuildSchema();
+  return schema;
+}
+
+const KeySpec* FindKey(std::string_view path) {
+  for (const KeySpec& key : Schema()) {
+    if (key.path == path) return &key;
+  }
+  return nullptr;
+}
+
+std::vector<std::string_view> SectionNames(KeyScope scope) {
+  std::vector<std::string_view> names;
+  for (const KeySpec& key : Schema()) {
+    if (key.scope != scope) continue;
+    const std::string_view section = key.path.substr(0, key.path.find('.'));
+    if (names.empty() || names.back() != section) names.push_back(section);
+  }
+  return names;
+}
+
+std::string FormatValue(const ValueSpec& spec, const ConfigValue& value) {
+  if (value.is_auto) return "auto";
+  switch (spec.type) {
+    case KeyType::kBool:
+      return value.numbers.at(0) != 0.0 ? "true" : "false";
+    case KeyType::kEnum:
+      return std::string(spec.choices.at(static_cast<std::size_t>(value.numbers.at(0))));
+    case KeyType::kNumberList:
+    case KeyType::kListOrAuto: {
+      std::string s = "[";
+      for (std::size_t i = 0; i < value.numbers.size(); ++i) {
+        if (i > 0) s += ", ";
+        s += FormatNumber(value.numbers[i]);
+      }
+      return s + "]";
+    }
+    case KeyType::kNumber:
+    case KeyType::kInteger:
+    case KeyType::kNumberOrAuto:
+      break;
+  }
+  return FormatNumber(value.numbers.at(0));
+}
+
+std::string AllowedText(const ValueSpec& spec, bool with_unit) {
+  const std::string unit =
+      with_unit && !spec.unit.empty() ? " [" + std::string(spec.unit) + "]" : std::string();
+  auto join = [](const auto& items) {
+    std::string s;
+    for (const auto& item : items) {
+      if (!s.empty()) s += ", ";
+      if constexpr (std::is_same_v<std::decay_t<decltype(item)>, int>) {
+        s += std::to_string(item);
+      } else {
+        s += item;
+      }
+    }
+    return s;
+  };
+  switch (spec.type) {
+    case KeyType::kBool:
+      return "true, false";
+    case KeyType::kEnum:
+      return join(spec.choices);
+    case KeyType::kInteger:
+      if (!spec.allowed_integers.empty()) return join(spec.allowed_integers) + unit;
+      return "an integer, " + BoundsText(spec.bounds, spec.name, /*integer=*/true) + unit;
+    case KeyType::kNumber:
+      return BoundsText(spec.bounds, spec.name) + unit;
+    case KeyType::kNumberOrAuto:
+      return "auto, or " + BoundsText(spec.bounds, spec.name) + unit;
+    case KeyType::kNumberList:
+      return std::to_string(spec.length) + " numbers, each " + BoundsText(spec.bounds, spec.name) +
+             unit;
+    case KeyType::kListOrAuto:
+      return "auto, or " + std::to_string(spec.length) + " numbers, each " +
+             BoundsText(spec.bounds, spec.name) + unit;
+  }
+  return "";
+}
+
+}  // namespace diffctl

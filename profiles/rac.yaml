@@ -1,0 +1,114 @@
+# The chapter's robot ("Generic Real-Time Motion Controller for Differential
+# Mobile Robots") with the defaults of MATH.md (§2 gains, §4 robot and motor,
+# §5 MRAC, §6 encoder, §7 EKF). Every key is set explicitly; loading this file
+# gives exactly the built-in defaults (tests/config/profile_test.cc checks it).
+# Keys, units and ranges: docs/config.md.
+
+robot:
+  mass: 0.6                               # [kg] mass m of the robot
+  inertia: 6e-4                           # [kg·m²] yaw inertia I about the axle midpoint
+  wheel_radius: 0.025                     # [m] wheel radius R
+  track_width: 0.07                       # [m] track width L, the full distance between the wheels
+  wheel_inertia: 2e-6                     # [kg·m²] J_w = J_wheel + N² J_rotor, per wheel
+  linear_damping: 0.2                     # [N·s/m] linear damping d_v of the body
+  angular_damping: 2e-4                   # [N·m·s] angular damping d_ω of the body
+
+motor:
+  supply_voltage: 12                      # [V] H-bridge supply V_s (100 % duty)
+  gear_ratio: 3.71                        # [motor turns/wheel turn] gear ratio N
+  torque_constant: 0.0020534              # [N·m/A] torque constant k_M of the true motor
+  back_emf_constant: 0.0020534            # [V·s/rad] back-EMF constant k_E of the true motor
+  resistance: 30                          # [Ω] armature resistance R_a
+  inductance: 0                           # [H] armature inductance L_a (0: current follows voltage at once)
+  current_limit: 0.4                      # [A] driver current limit I_max (the chapter's I_max)
+  current_constant: 487                   # [A/(N·m)] controller's current constant k_i at the motor shaft (0.487 A/mN·m = 487)
+  efficiency: 1                           # [-] gearbox efficiency η
+  viscous_friction: 0                     # [N·m·s] viscous friction b_w at the wheel
+  coulomb_friction: 0                     # [N·m] Coulomb friction τ_c at the wheel
+
+encoder:
+  pulses_per_rev: 512                     # [1/motor turn] encoder pulses per motor revolution, before quadrature
+  quadrature: 4                           # [edges/pulse] edges counted per pulse
+
+limits:
+  v_max: 0.5                              # [m/s] |v| limit of commands and of the law
+  w_max: 6                                # [rad/s] |ω| limit of commands and of the law
+  wheel_speed_max: 20                     # [rad/s] |ω_wheel| limit of each wheel
+  accel_max: 0.3                          # [m/s²] linear acceleration the motors can give
+  angular_accel_max: 8                    # [rad/s²] angular acceleration the motors can give
+  saturation: keep_turn_rate              # [-] what survives wheel-speed saturation (MATH.md §9)
+
+controller:
+  period: 0.052                           # [s] control period T_c
+  law: chapter                            # [-] form of the tracking law (MATH.md §2)
+  gains: manual                           # [-] manual: kx, ky, kh as given; bandwidth: scheduled with speed
+  kx: 1                                   # [1/s] K_x, along-track gain
+  ky: 36                                  # [1/m²] K_y, cross-track gain
+  kh: 2.4                                 # [1/s] K_h, heading gain (kanayama form: K_θ [1/m])
+  bandwidth: auto                         # [rad/s] ω_n of the outer loop under bandwidth gains; auto: from the robot (MATH.md §10 P9)
+  damping: 1                              # [-] ζ under bandwidth gains
+  longitudinal_bandwidth: 1               # [1/s] K_x under bandwidth gains
+  adaptive: true                          # [-] MRAC adaptation on/off
+  reference_bandwidth: 6                  # [1/s] a_m of the reference model
+  kv: 2.4                                 # [N·s/m] K_v, speed error gain
+  kw: 0.0024                              # [N·m·s] K_ω, turn-rate error gain
+  epsilon: [110, 6, 0.01, 0.0013]         # [-] adaptation gains ε₁..ε₄
+  theta_min: auto                         # [-] lower bounds of θ₁..θ₄; auto: [0.25, 0, 0.25, 0] × nominal
+  theta_max: auto                         # [-] upper bounds of θ₁..θ₄; auto: 4 × nominal
+
+planner:
+  mode: ghost                             # [-] ghost: moving reference; chapter: jumping virtual points
+  spacing: 0.05                           # [m] Δs between virtual points
+  accel: auto                             # [m/s²] A_r of the ghost; auto: limits.accel_max / 1.2
+  turn_rate: auto                         # [rad/s] Ω of in-place turns; auto: limits.w_max / 1.2
+  turn_accel: auto                        # [rad/s²] α of in-place turns; auto: limits.angular_accel_max / 1.2
+  turn_in_place_threshold: 0.5            # [rad] |θ_v| above this: turn in place first
+  speed: 0.3                              # [m/s] v_f of set_point and set_trajectory legs
+  leash: 0.1                              # [m] x_l: the ghost waits when the robot lags more
+  max_path_points: 20000                  # [-] capacity of follow_path (allocated once)
+  max_trajectory_points: 1000             # [-] capacity of set_trajectory (allocated once)
+
+supervisor:
+  period: 0.1                             # [s] supervisor period T_s
+  arrival_tolerance: 0.016                # [m] d_arr, default arrival distance of a target
+  tolerance_x: 0.016                      # [m] |x_e| window of an achieved virtual point
+  tolerance_y: 0.01                       # [m] |y_e| window of an achieved virtual point
+  tolerance_h: 0.5                        # [rad] |h_e| window of an achieved virtual point
+  pass_by_distance: 0.05                  # [m] a passed-by target counts as arrived only this close
+  heading_tolerance: 0.05                 # [rad] the final turn to h is done within this
+  arrival_timeout: 10                     # [s] abort when not arrived this long after the ghost; 0: never
+  command_timeout: 0.5                    # [s] velocity-command watchdog; 0: off
+
+ekf:
+  model: bias                             # [-] bias: 6-state bias-augmented filter; pose: 3-state
+  slip_k: 0.02                            # [-] k_s, wheel-travel noise proportional to travel
+  odometry_k: 0                           # [m] k_d, wheel-travel variance per metre
+  odometry_sigma0: 3e-5                   # [m] σ₀, wheel-travel noise floor
+  process_noise: 1e-6                     # [-] q_a = q_g, pose process noise per 10 ms
+  bias_prior: [0.005, 0.005, 0.02]        # [-] prior σ of a_L, a_R, g
+  bias_walk: 1e-6                         # [-] random walk of the biases
+  vision_sigma_xy: 0.005                  # [m] camera σ of x and y assumed
+  vision_sigma_h: 0.02                    # [rad] camera σ of the heading assumed
+  gate_probability: 0.999                 # [-] χ² gate of camera fixes
+  reinit_after_rejections: 3              # [-] re-initialise from the camera after this many rejections in a row
+  history_s: 0.5                          # [s] ring length for latency-compensated fusion
+
+runtime:
+  policy: fifo                            # [-] scheduling policy of the tasks
+  priorities:
+    control: 80                           # [-] priority of the control task
+    supervisor: 70                        # [-] priority of the supervisor task
+    vision: 60                            # [-] priority of the vision task
+    command: 50                           # [-] priority of the command task
+    telemetry: 20                         # [-] priority of the telemetry task
+  cpu_affinity: -1                        # [-] CPU the control task is pinned to; -1: no pinning
+  lock_memory: true                       # [-] mlockall at start
+  physics_rate: 1000                      # [Hz] simulator plant step rate
+  overrun_policy: warn                    # [-] what a control-period overrun does
+  overrun_halt_after: 5                   # [-] overruns in a row before halt (overrun_policy: halt)
+
+field:
+  x_min: -2.5                             # [m] lower x edge of the field
+  x_max: 2.5                              # [m] upper x edge of the field
+  y_min: -2                               # [m] lower y edge of the field
+  y_max: 2                                # [m] upper y edge of the field

@@ -1,0 +1,537 @@
+// Loading scenarios (LoadScenarioText / LoadScenarioFile): top keys, the
+// config path, overrides merged key by key, plant, vision, commands, events,
+// what is not available yet and warnings.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "config/scenario.h"
+#include "config/schema.h"
+
+namespace diffctl {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::AllOf;
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+constexpr const char* kName = "scenarios/x.yaml";
+
+std::string ErrorOf(const std::function<void()>& load) {
+  try {
+    load();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no ConfigError thrown";
+  return "";
+}
+
+Scenario Load(const std::string& text) { return LoadScenarioText(text, kName, "scenarios"); }
+std::string ScenarioErrorOf(const std::string& text) {
+  return ErrorOf([&] { Load(text); });
+}
+
+// A file in a fresh directory under the test temp dir; removed with the test.
+class TempFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::path(::testing::TempDir()) / (std::string("diffctl_config_") + info->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Write(const std::string& relative, const std::string& text) {
+    const fs::path path = dir_ / relative;
+    fs::create_directories(path.parent_path());
+    std::ofstream(path) << text;
+    return path.string();
+  }
+  fs::path dir_;
+};
+
+TEST(ScenarioLoader, DefaultsWithoutConfig) {
+  const Scenario s = Load("duration: 30\nseed: 7\n");
+  EXPECT_EQ(s.path, kName);
+  EXPECT_EQ(s.config_path, "");
+  EXPECT_EQ(s.duration_s, 30.0);
+  EXPECT_EQ(s.seed, 7u);
+  EXPECT_EQ(s.params.controller.ky, Params{}.controller.ky);
+  EXPECT_EQ(s.plant.model, PlantModel::kKinematic);
+  EXPECT_FALSE(s.vision.enabled);
+  EXPECT_TRUE(s.commands.empty());
+  EXPECT_TRUE(s.warnings.empty());
+  // An empty scenario is the default one.
+  EXPECT_EQ(Load("").duration_s, Scenario{}.duration_s);
+}
+
+TEST(ScenarioLoader, DurationRange) {
+  EXPECT_EQ(ScenarioErrorOf("seed: 1\nduration: 0\n"),
+            "scenarios/x.yaml:2: duration: out of range (got 0; allowed: 0 < duration <= 1e6 [s])");
+  EXPECT_NO_THROW(Load("duration: 1e6\n"));
+  EXPECT_THAT(ScenarioErrorOf("duration: 1000000.5\n"), HasSubstr("duration: out of range"));
+  EXPECT_THAT(ScenarioErrorOf("duration: long\n"),
+              HasSubstr("duration: expected a number (got long;"));
+  EXPECT_THAT(ScenarioErrorOf("duration: .inf\n"), HasSubstr("duration: not a finite number"));
+}
+
+TEST(ScenarioLoader, Seed) {
+  EXPECT_EQ(Load("seed: 18446744073709551615\n").seed, 18446744073709551615u);
+  EXPECT_EQ(Load("seed: 0\n").seed, 0u);
+  EXPECT_EQ(
+      ScenarioErrorOf("seed: -1\n"),
+      "scenarios/x.yaml:1: seed: expected a non-negative integer (got -1; allowed: an integer, "
+      "0 <= seed <= 18446744073709551615)");
+  EXPECT_THAT(ScenarioErrorOf("seed: 1.5\n"), HasSubstr("seed: expected a non-negative integer"));
+  EXPECT_THAT(ScenarioErrorOf("seed: 18446744073709551616\n"),
+              HasSubstr("seed: expected a non-negative"));
+  EXPECT_THAT(ScenarioErrorOf("seed: [1]\n"),
+              HasSubstr("seed: expected a non-negative integer (got [1];"));
+}
+
+TEST(ScenarioLoader, UnknownTopKey) {
+  EXPECT_THAT(
+      ScenarioErrorOf("duration: 5\nplnat: {}\n"),
+      AllOf(StartsWith("scenarios/x.yaml:2: unknown key 'plnat' (known top-level keys: duration, "
+                       "seed, config, robot, motor,"),
+            HasSubstr("field, plant, vision, commands, events)")));
+  EXPECT_THAT(
+      ScenarioErrorOf("plant:\n  mass: 1\n"),
+      StartsWith("scenarios/x.yaml:2: unknown key 'plant.mass' (known keys of plant: model, "
+                 "mass_scale,"));
+  EXPECT_THAT(ScenarioErrorOf("duration: 5\nduration: 6\n"),
+              StartsWith("scenarios/x.yaml:2: duplicate key 'duration'"));
+  EXPECT_THAT(ScenarioErrorOf("- duration\n"), HasSubstr("(top level): expected a map"));
+}
+
+TEST(ScenarioLoader, YamlSyntaxError) {
+  EXPECT_THAT(ScenarioErrorOf("duration: 5\ncommands:\n  - {t: 0, cmd: halt\n"),
+              StartsWith("scenarios/x.yaml:4: YAML syntax error: "));
+}
+
+TEST(ScenarioLoader, ConfigRelativeToTheScenarioFile) {
+  const std::string root = DIFFCTL_SOURCE_DIR;
+  const Scenario s = LoadScenarioText("config: ../profiles/rac.yaml\n", kName, root + "/scenarios");
+  EXPECT_EQ(s.config_path, fs::path(root + "/profiles/rac.yaml").lexically_normal().string());
+}
+
+TEST(ScenarioLoader, ConfigRelativeToTheRepoRoot) {
+  // Not found next to the scenario (base dir does not exist); found in the
+  // current directory (tests run from the repo root) or under DIFFCTL_SOURCE_DIR.
+  const Scenario s = LoadScenarioText("config: profiles/rac.yaml\n", kName, "/nonexistent");
+  EXPECT_THAT(s.config_path, HasSubstr("profiles/rac.yaml"));
+  EXPECT_EQ(s.params.controller.kx, Params{}.controller.kx);
+}
+
+TEST(ScenarioLoader, MissingConfigNamesTheTriedPaths) {
+  const std::string root = DIFFCTL_SOURCE_DIR;
+  EXPECT_EQ(ErrorOf([] {
+              LoadScenarioText("duration: 5\nconfig: profiles/nope.yaml\n", kName, "/base");
+            }),
+            "scenarios/x.yaml:2: config: file not found (got profiles/nope.yaml; tried: "
+            "/base/profiles/nope.yaml, profiles/nope.yaml, " +
+                fs::path(root + "/profiles/nope.yaml").lexically_normal().string() + ")");
+  EXPECT_THAT(ScenarioErrorOf("config: [a]\n"),
+              HasSubstr("config: expected a file path (got [a];"));
+}
+
+using ScenarioFiles = TempFiles;
+
+TEST_F(ScenarioFiles, OverridesAreMergedKeyByKey) {
+  Write("profiles/p.yaml", "controller:\n  kx: 2\n  ky: 40\nlimits:\n  v_max: 0.4\n");
+  const std::string path = Write(
+      "scenarios/s.yaml", "config: ../profiles/p.yaml\ncontroller: {kx: 3}\nlimits: {w_max: 5}\n");
+  const Scenario s = LoadScenarioFile(path);
+  EXPECT_EQ(s.path, path);
+  EXPECT_EQ(s.config_path, (dir_ / "profiles/p.yaml").lexically_normal().string());
+  EXPECT_EQ(s.params.controller.kx, 3.0);                     // scenario
+  EXPECT_EQ(s.params.controller.ky, 40.0);                    // config
+  EXPECT_EQ(s.params.controller.kh, Params{}.controller.kh);  // default
+  EXPECT_EQ(s.params.limits.v_max_mps, 0.4);
+  EXPECT_EQ(s.params.limits.w_max_radps, 5.0);
+}
+
+TEST_F(ScenarioFiles, ConfigAppliesWhereverItIsWritten) {
+  // `config:` after the overrides still goes under them.
+  Write("p.yaml", "controller:\n  kx: 2\n");
+  const Scenario s = LoadScenarioFile(Write("s.yaml", "controller: {kx: 3}\nconfig: p.yaml\n"));
+  EXPECT_EQ(s.params.controller.kx, 3.0);
+}
+
+TEST_F(ScenarioFiles, ErrorsInTheConfigNameTheConfigFile) {
+  const std::string config = Write("p.yaml", "robot:\n  mass: 1\n  massx: 2\n");
+  const std::string scenario = Write("s.yaml", "config: p.yaml\n");
+  EXPECT_EQ(ErrorOf([&] { LoadScenarioFile(scenario); }),
+            fs::path(config).lexically_normal().string() +
+                ":3: unknown key 'robot.massx' (known keys of robot: mass, inertia, wheel_radius, "
+                "track_width, wheel_inertia, linear_damping, angular_damping)");
+}
+
+TEST_F(ScenarioFiles, CrossKeyCheckBlamesTheNewestKey) {
+  // The config sets planner.speed, the scenario lowers v_max below it.
+  Write("p.yaml", "planner:\n  speed: 0.3\n");
+  const std::string scenario = Write("s.yaml", "config: p.yaml\n\nlimits:\n  v_max: 0.25\n");
+  EXPECT_EQ(ErrorOf([&] { LoadScenarioFile(scenario); }),
+            scenario +
+                ":4: limits.v_max: planner.speed exceeds limits.v_max (got planner.speed = 0.3, "
+                "limits.v_max = 0.25; allowed: planner.speed <= limits.v_max [m/s])");
+}
+
+TEST_F(ScenarioFiles, MissingScenarioFile) {
+  const std::string path = (dir_ / "none.yaml").string();
+  EXPECT_EQ(ErrorOf([&] { LoadScenarioFile(path); }), path + ": cannot read the scenario file");
+}
+
+TEST(ScenarioLoader, OverridesAreValidatedLikeTheConfig) {
+  EXPECT_EQ(
+      ScenarioErrorOf("duration: 5\ncontroller: {kx: -1}\n"),
+      "scenarios/x.yaml:2: controller.kx: out of range (got -1; allowed: 0 < kx <= 100 [1/s])");
+}
+
+TEST(ScenarioLoader, AllOrNothing) {
+  Scenario s;
+  s.duration_s = 3.0;
+  EXPECT_THROW(s = Load("duration: 20\ncontroller: {kx: 2}\nplant: {initial_pose: [1, 2]}\n"),
+               diffctl::ConfigError);
+  EXPECT_EQ(s.duration_s, 3.0);
+  EXPECT_EQ(s.params.controller.kx, Params{}.controller.kx);
+}
+
+TEST(ScenarioLoader, Plant) {
+  const Scenario s = Load("plant:\n  model: kinematic\n  initial_pose: [1, -0.5, 0.25]\n");
+  EXPECT_EQ(s.plant.initial_pose.x, 1.0);
+  EXPECT_EQ(s.plant.initial_pose.y, -0.5);
+  EXPECT_EQ(s.plant.initial_pose.h, 0.25);
+  EXPECT_THAT(
+      ScenarioErrorOf("plant:\n  initial_pose: [1, 2]\n"),
+      StartsWith(
+          "scenarios/x.yaml:2: plant.initial_pose: wrong list length, expected a list of 3 "
+          "numbers (got [1, 2]; allowed: 3 numbers, each -10000 <= initial_pose <= 10000 [m, m, "
+          "rad])"));
+  EXPECT_THAT(ScenarioErrorOf("plant:\n  mass_scale: 0\n"),
+              HasSubstr("plant.mass_scale: out of range (got 0; allowed: 0 < mass_scale <= 100)"));
+  EXPECT_THAT(ScenarioErrorOf("plant:\n  wheel_slip_sigma: -0.1\n"),
+              HasSubstr("plant.wheel_slip_sigma: out of range"));
+  EXPECT_THAT(ScenarioErrorOf("plant:\n  model: ideal\n"),
+              HasSubstr("plant.model: unknown choice (got ideal; allowed: kinematic, dynamic)"));
+}
+
+TEST(ScenarioLoader, Vision) {
+  EXPECT_EQ(Load("vision:\n  rate_hz: 60\n").vision.rate_hz, 60.0);
+  EXPECT_THAT(
+      ScenarioErrorOf("vision:\n  rate_hz: 0\n"),
+      HasSubstr("vision.rate_hz: out of range (got 0; allowed: 0 < rate_hz <= 10000 [Hz])"));
+  EXPECT_THAT(ScenarioErrorOf("vision:\n  drop_probability: 1.5\n"),
+              HasSubstr("vision.drop_probability: out of range"));
+  EXPECT_THAT(ScenarioErrorOf("vision:\n  enabled: 1\n"),
+              HasSubstr("vision.enabled: expected true or false (got 1;"));
+}
+
+TEST(ScenarioLoader, NotAvailableYetInThePlantAndCamera) {
+  EXPECT_EQ(
+      ScenarioErrorOf("duration: 5\nplant:\n  model: dynamic\n"),
+      "scenarios/x.yaml:3: plant.model: not available yet (the dynamic plant arrives with issue 4) "
+      "(got dynamic; allowed now: kinematic)");
+  EXPECT_EQ(
+      ScenarioErrorOf("plant:\n  mass_scale: 1.2\n"),
+      "scenarios/x.yaml:2: plant.mass_scale: not available yet (needs the dynamic plant, issue 4) "
+      "(got 1.2; allowed now: 1)");
+  EXPECT_EQ(
+      ScenarioErrorOf("plant:\n  inertia_scale: 0.5\n"),
+      "scenarios/x.yaml:2: plant.inertia_scale: not available yet (needs the dynamic plant, issue "
+      "4) (got 0.5; allowed now: 1)");
+  EXPECT_EQ(ScenarioErrorOf("plant:\n  wheel_radius_scale: [1, 1.002]\n"),
+            "scenarios/x.yaml:2: plant.wheel_radius_scale: not available yet (needs encoders and "
+            "odometry, issue 3) (got [1, 1.002]; allowed now: [1, 1])");
+  EXPECT_EQ(ScenarioErrorOf("plant:\n  track_width_scale: 1.01\n"),
+            "scenarios/x.yaml:2: plant.track_width_scale: not available yet (needs encoders and "
+            "odometry, issue 3) (got 1.01; allowed now: 1)");
+  EXPECT_EQ(ScenarioErrorOf("plant:\n  wheel_slip_sigma: 0.01\n"),
+            "scenarios/x.yaml:2: plant.wheel_slip_sigma: not available yet (needs encoders and "
+            "odometry, issue 3) (got 0.01; allowed now: 0)");
+  EXPECT_EQ(
+      ScenarioErrorOf("vision:\n  rate_hz: 30\n  enabled: true\n"),
+      "scenarios/x.yaml:3: vision.enabled: not available yet (the simulated camera arrives with "
+      "issue 3) (got true; allowed now: false)");
+  EXPECT_EQ(
+      ScenarioErrorOf("controller:\n  law: pure_pursuit\n"),
+      "scenarios/x.yaml:2: controller.law: not available yet (the pure-pursuit comparison law "
+      "arrives with issue 9) (got pure_pursuit; allowed now: chapter, kanayama)");
+  EXPECT_THAT(ScenarioErrorOf("controller:\n  gains: bandwidth\n"),
+              StartsWith("scenarios/x.yaml:2: controller.gains: not available yet (bandwidth gain "
+                         "scheduling arrives with issue 5)"));
+}
+
+TEST(ScenarioLoader, WarningsForKeysNotInEffect) {
+  const Scenario s = Load("controller: {kv: 3}\nplant: {mass_scale: 1}\nvision: {rate_hz: 60}\n");
+  EXPECT_THAT(
+      s.warnings,
+      ElementsAre(
+          "controller.kv = 3 has no effect yet (MRAC arrives with issue 4)",
+          "plant.mass_scale = 1 has no effect yet (the dynamic plant arrives with issue 4)",
+          "vision.rate_hz = 60 has no effect yet (the simulated camera arrives with issue 3)"));
+}
+
+TEST(ScenarioLoader, WarningsIncludeTheConfigFile) {
+  // rac.yaml sets every key, so every config key not in effect yet warns once.
+  const Scenario s =
+      LoadScenarioText("config: profiles/rac.yaml\ncontroller: {kv: 3}\n", kName, ".");
+  std::size_t pending = 0;
+  for (const KeySpec& key : Schema()) {
+    if (key.scope == KeyScope::kConfig && !key.availability.in_effect) ++pending;
+  }
+  EXPECT_EQ(s.warnings.size(), pending);
+  EXPECT_THAT(s.warnings,
+              testing::Contains("controller.kv = 3 has no effect yet (MRAC arrives with issue 4)"));
+}
+
+// ---- commands ----------------------------------------------------------------------
+
+TEST(ScenarioCommands, EveryCommand) {
+  const Scenario s = Load(R"(duration: 30
+commands:
+  - {t: 0, cmd: set_velocity, v: 0.3, angle: 0.5}
+  - {t: 1, cmd: set_velocity, v: -0.2, angle: 0, w: 0.5, frame: robot}
+  - {t: 2, cmd: set_angular_velocity, w: -1}
+  - {t: 3, cmd: set_point, x: 1, y: -1}
+  - {t: 4, cmd: set_point, x: 0.5, y: 0.25, h: 1.5, tolerance: 0.01}
+  - {t: 5, cmd: set_trajectory, points: [[0, 0], [1, 0, 1.57], [1, 1]], tolerances: [0.02, 0.03, 0.04]}
+  - {t: 6, cmd: follow_path, points: [[0, 0], [0.5, 0.1], [1, 0]], v: 0.25}
+  - {t: 30, cmd: halt}
+)");
+  ASSERT_EQ(s.commands.size(), 8u);
+  const Command& c0 = s.commands[0].command;
+  EXPECT_EQ(c0.type, CommandType::kSetVelocity);
+  EXPECT_EQ(c0.v_mps, 0.3);
+  EXPECT_EQ(c0.angle_rad, 0.5);
+  EXPECT_FALSE(c0.has_w);
+  EXPECT_FALSE(c0.robot_frame);
+  EXPECT_EQ(s.commands[0].line, 3);
+  const Command& c1 = s.commands[1].command;
+  EXPECT_TRUE(c1.has_w);
+  EXPECT_EQ(c1.w_radps, 0.5);
+  EXPECT_TRUE(c1.robot_frame);
+  EXPECT_EQ(s.commands[2].command.type, CommandType::kSetAngularVelocity);
+  EXPECT_EQ(s.commands[2].command.w_radps, -1.0);
+  const Command& c3 = s.commands[3].command;
+  EXPECT_EQ(c3.type, CommandType::kSetPoint);
+  EXPECT_EQ(c3.target.x_m, 1.0);
+  EXPECT_EQ(c3.target.y_m, -1.0);
+  EXPECT_FALSE(c3.target.has_heading);
+  EXPECT_EQ(c3.target.tolerance_m, 0.0);
+  const Command& c4 = s.commands[4].command;
+  EXPECT_TRUE(c4.target.has_heading);
+  EXPECT_EQ(c4.target.h_rad, 1.5);
+  EXPECT_EQ(c4.target.tolerance_m, 0.01);
+  const Command& c5 = s.commands[5].command;
+  EXPECT_EQ(c5.type, CommandType::kSetTrajectory);
+  ASSERT_EQ(c5.points.size(), 3u);
+  EXPECT_FALSE(c5.points[0].has_heading);
+  EXPECT_TRUE(c5.points[1].has_heading);
+  EXPECT_EQ(c5.points[1].h_rad, 1.57);
+  EXPECT_EQ(c5.points[2].y_m, 1.0);
+  EXPECT_EQ(c5.points[2].tolerance_m, 0.04);
+  const Command& c6 = s.commands[6].command;
+  EXPECT_EQ(c6.type, CommandType::kFollowPath);
+  EXPECT_EQ(c6.v_mps, 0.25);
+  ASSERT_EQ(c6.points.size(), 3u);
+  EXPECT_EQ(c6.points[1].x_m, 0.5);
+  EXPECT_EQ(s.commands[7].command.type, CommandType::kHalt);
+  EXPECT_EQ(s.commands[7].t_s, 30.0);
+  EXPECT_EQ(s.point_storage.size(), 2u);
+}
+
+TEST(ScenarioCommands, PointViewsSurviveCopies) {
+  Scenario copy;
+  {
+    const Scenario s =
+        Load("commands:\n  - {t: 0, cmd: follow_path, points: [[0, 0], [1, 0.5]], v: 0.2}\n");
+    copy = s;
+  }
+  ASSERT_EQ(copy.commands.size(), 1u);
+  ASSERT_EQ(copy.commands[0].command.points.size(), 2u);
+  EXPECT_EQ(copy.commands[0].command.points[1].y_m, 0.5);
+  EXPECT_EQ(copy.commands[0].command.points.data(), copy.point_storage[0]->data());
+}
+
+TEST(ScenarioCommands, SortedByTimeStably) {
+  const Scenario s = Load(R"(duration: 10
+commands:
+  - {t: 5, cmd: set_angular_velocity, w: 1}
+  - {t: 1, cmd: halt}
+  - {t: 5, cmd: set_angular_velocity, w: 2}
+  - {t: 0, cmd: set_angular_velocity, w: 3}
+)");
+  ASSERT_EQ(s.commands.size(), 4u);
+  EXPECT_EQ(s.commands[0].line, 6);
+  EXPECT_EQ(s.commands[1].line, 4);
+  EXPECT_EQ(s.commands[2].command.w_radps, 1.0);  // same t: file order kept
+  EXPECT_EQ(s.commands[3].command.w_radps, 2.0);
+}
+
+TEST(ScenarioCommands, TimeWithinTheDuration) {
+  EXPECT_EQ(
+      ScenarioErrorOf("duration: 10\ncommands:\n  - {t: 10.5, cmd: halt}\n"),
+      "scenarios/x.yaml:3: commands[0].t: out of range (got 10.5; allowed: 0 <= t <= 10 [s])");
+  EXPECT_THAT(
+      ScenarioErrorOf("duration: 10\ncommands:\n  - {t: 0, cmd: halt}\n  - {t: -0.1, cmd: halt}\n"),
+      StartsWith("scenarios/x.yaml:4: commands[1].t: out of range (got -0.1; allowed: 0 <= t <= "
+                 "10 [s])"));
+  // The duration applies wherever it is written.
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {t: 20, cmd: halt}\nduration: 15\n"),
+              HasSubstr("commands[0].t: out of range (got 20; allowed: 0 <= t <= 15 [s])"));
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {t: now, cmd: halt}\n"),
+              HasSubstr("commands[0].t: expected a number (got now;"));
+}
+
+TEST(ScenarioCommands, UnknownCommand) {
+  EXPECT_EQ(ScenarioErrorOf("commands:\n  - {t: 0, cmd: jump}\n"),
+            "scenarios/x.yaml:2: commands[0].cmd: unknown cmd (got jump; allowed: set_velocity, "
+            "set_angular_velocity, set_point, set_trajectory, follow_path, halt)");
+}
+
+TEST(ScenarioCommands, UnknownField) {
+  EXPECT_EQ(
+      ScenarioErrorOf("commands:\n  - t: 0\n    cmd: set_point\n    x: 1\n    y: 1\n    z: 2\n"),
+      "scenarios/x.yaml:6: commands[0].z: unknown field of set_point (allowed: t, cmd, x, y, h, "
+      "tolerance)");
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {t: 0, cmd: halt, v: 1}\n"),
+              HasSubstr("commands[0].v: unknown field of halt (allowed: t, cmd)"));
+  EXPECT_THAT(
+      ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_velocity, v: 1, angle: 0, id: 3}\n"),
+      HasSubstr(
+          "commands[0].id: unknown field of set_velocity (allowed: t, cmd, v, angle, w, frame)"));
+}
+
+TEST(ScenarioCommands, MissingRequiredField) {
+  EXPECT_EQ(
+      ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_point, y: 1}\n"),
+      "scenarios/x.yaml:2: commands[0].x: missing required field of set_point (required: t, cmd, "
+      "x, y; optional: h, tolerance)");
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {cmd: halt}\n"),
+              HasSubstr("commands[0].t: missing required field of halt (required: t, cmd)"));
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {t: 0, v: 1}\n"),
+              HasSubstr("commands[0].cmd: missing (allowed: set_velocity,"));
+  EXPECT_THAT(
+      ScenarioErrorOf("commands:\n  - {t: 0, cmd: follow_path, points: [[0, 0], [1, 0]]}\n"),
+      HasSubstr("commands[0].v: missing required field of follow_path"));
+}
+
+TEST(ScenarioCommands, WrongFieldValues) {
+  EXPECT_THAT(
+      ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_velocity, v: fast, angle: 0}\n"),
+      StartsWith("scenarios/x.yaml:2: commands[0].v: expected a number (got fast; allowed: any "
+                 "finite v [m/s])"));
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_velocity, v: .nan, angle: 0}\n"),
+              HasSubstr("commands[0].v: not a finite number"));
+  EXPECT_THAT(
+      ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_velocity, v: 0.1, angle: 0, frame: body}\n"),
+      HasSubstr("commands[0].frame: unknown choice (got body; allowed: world, robot)"));
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_point, x: 0, y: 0, tolerance: 0}\n"),
+              HasSubstr("commands[0].tolerance: out of range (got 0; allowed: tolerance > 0 [m])"));
+  EXPECT_THAT(
+      ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_trajectory, points: [[0, 0], [1]]}\n"),
+      HasSubstr("commands[0].points[1]: expected a point (got [1]; allowed: a list of points [x, "
+                "y] or [x, y, h] [m, m, rad])"));
+  EXPECT_THAT(
+      ScenarioErrorOf(
+          "commands:\n  - {t: 0, cmd: follow_path, points: [[0, 0], [1, 0, 0]], v: 0.1}\n"),
+      HasSubstr("commands[0].points[1]: expected a point (got [1, 0, 0]; allowed: a list of points "
+                "[x, y] [m])"));
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_trajectory, points: [[0, x]]}\n"),
+              HasSubstr("commands[0].points[0][1]: expected a number (got x;"));
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_trajectory, points: 3}\n"),
+              HasSubstr("commands[0].points: expected a list of points (got 3;"));
+  EXPECT_THAT(
+      ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_trajectory, points: [[0, 0], [1, 1]], "
+                      "tolerances: [0.1]}\n"),
+      HasSubstr(
+          "commands[0].tolerances: wrong list length, expected a list of 2 numbers (got [0.1];"));
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - halt\n"),
+              HasSubstr("commands[0]: expected a map {t, cmd, ...} (got halt;"));
+  EXPECT_THAT(ScenarioErrorOf("commands: {t: 0}\n"),
+              HasSubstr("commands: expected a list of commands (got {t: 0};"));
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {t: 0, cmd: halt, t: 1}\n"),
+              HasSubstr("duplicate key 'commands[0].t'"));
+}
+
+TEST(ScenarioCommands, ValidationFailure) {
+  // A command the protocol would refuse: |v| above limits.v_max.
+  Command probe;
+  probe.type = CommandType::kSetVelocity;
+  probe.v_mps = 100.0;
+  Message why;
+  if (ValidateCommand(probe, Params{}, &why)) GTEST_SKIP() << "ValidateCommand is still a stub";
+  EXPECT_THAT(ScenarioErrorOf("duration: 5\ncommands:\n  - {t: 0, cmd: halt}\n"
+                              "  - {t: 1, cmd: set_velocity, v: 100, angle: 0}\n"),
+              StartsWith("scenarios/x.yaml:4: commands[1] (set_velocity): "));
+  // The overrides are in force when commands are checked.
+  EXPECT_NO_THROW(
+      Load("limits: {v_max: 2}\ncommands:\n  - {t: 1, cmd: set_velocity, v: 1.5, angle: 0}\n"));
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {t: 1, cmd: set_point, x: 10, y: 0}\n"),
+              StartsWith("scenarios/x.yaml:2: commands[0] (set_point): "));
+}
+
+// ---- events ------------------------------------------------------------------------
+
+TEST(ScenarioEvents, EveryEventIsParsedThenRejected) {
+  struct Case {
+    std::string item;
+    std::string issue;
+  };
+  const std::vector<Case> cases = {
+      {"{t: 4, duration: 2, event: vision_blackout}",
+       "vision_blackout needs the camera and the EKF, issue 3"},
+      {"{t: 6, duration: 1, event: block_wheel, wheel: left}",
+       "block_wheel needs the dynamic plant, issue 4"},
+      {"{t: 8, event: kidnap, pose: [1, 0.5, 0]}", "kidnap needs the camera and the EKF, issue 3"},
+      {"{t: 9, event: vision_outlier, offset: [0.5, 0, 0]}",
+       "vision_outlier needs the camera and the EKF, issue 3"},
+      {"{t: 10, duration: 2, event: push, force: [0, 0.2]}",
+       "push needs the dynamic plant, issue 4"},
+  };
+  for (const Case& c : cases) {
+    EXPECT_THAT(
+        ScenarioErrorOf("duration: 30\nevents:\n  - " + c.item + "\n"),
+        StartsWith("scenarios/x.yaml:3: events[0].event: not available yet (" + c.issue + ")"))
+        << c.item;
+  }
+}
+
+TEST(ScenarioEvents, FieldsAreValidatedFirst) {
+  EXPECT_EQ(
+      ScenarioErrorOf(
+          "duration: 30\nevents:\n  - {t: 6, duration: 1, event: block_wheel, wheel: middle}\n"),
+      "scenarios/x.yaml:3: events[0].wheel: unknown choice (got middle; allowed: left, right)");
+  EXPECT_THAT(ScenarioErrorOf("duration: 30\nevents:\n  - {t: 8, event: kidnap, pose: [1, 0.5]}\n"),
+              HasSubstr("events[0].pose: wrong list length, expected a list of 3 numbers"));
+  EXPECT_THAT(
+      ScenarioErrorOf("duration: 30\nevents:\n  - {t: 4, duration: 0, event: vision_blackout}\n"),
+      HasSubstr("events[0].duration: out of range (got 0; allowed: 0 < duration <= 1e6 [s])"));
+  EXPECT_THAT(
+      ScenarioErrorOf("duration: 30\nevents:\n  - {t: 4, event: vision_blackout}\n"),
+      HasSubstr("events[0].duration: missing required field of vision_blackout (required: t, "
+                "event, duration)"));
+  EXPECT_THAT(ScenarioErrorOf("duration: 30\nevents:\n  - {t: 4, event: earthquake}\n"),
+              HasSubstr("events[0].event: unknown event (got earthquake; allowed: vision_blackout, "
+                        "block_wheel, kidnap, vision_outlier, push)"));
+  EXPECT_THAT(
+      ScenarioErrorOf("duration: 30\nevents:\n  - {t: 40, event: kidnap, pose: [0, 0, 0]}\n"),
+      HasSubstr("events[0].t: out of range (got 40; allowed: 0 <= t <= 30 [s])"));
+  EXPECT_THAT(ScenarioErrorOf(
+                  "duration: 30\nevents:\n  - {t: 10, duration: 2, event: push, force: [0, x]}\n"),
+              HasSubstr("events[0].force[1]: expected a number (got x;"));
+  EXPECT_THAT(ScenarioErrorOf("events:\n  - {t: 1, event: kidnap, pose: [0, 0, 0], wheel: left}\n"),
+              HasSubstr("events[0].wheel: unknown field of kidnap (allowed: t, event, pose)"));
+}
+
+}  // namespace
+}  // namespace diffctl
