@@ -4,7 +4,7 @@ function(diffctl_test_folder folder libs)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cc)
   if(sources)
     add_executable(diffctl_${folder}_tests ${sources})
-    target_link_libraries(diffctl_${folder}_tests PRIVATE ${libs} GTest::gtest GTest::gtest_main)
+    target_link_libraries(diffctl_${folder}_tests PRIVATE ${libs} GTest::gtest GTest::gmock GTest::gtest_main)
     gtest_discover_tests(diffctl_${folder}_tests DISCOVERY_TIMEOUT 60
                          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   endif()

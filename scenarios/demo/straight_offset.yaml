@@ -6,6 +6,6 @@ seed: 1
 config: profiles/rac.yaml
 plant:
   model: kinematic
-  initial_pose: [0.0, 0.05, 0.1]
+  initial_pose: [-1.5, 0.05, 0.1]
 commands:
-  - {t: 0.0, cmd: follow_path, v: 0.2, points: [[0.0, 0.0], [3.0, 0.0]]}
+  - {t: 0.0, cmd: follow_path, v: 0.2, points: [[-1.5, 0.0], [2.0, 0.0]]}

@@ -362,10 +362,14 @@ TEST(ConfigLoader, WarningsForKeysNotInEffect) {
   warnings.clear();
   LoadConfigText("controller: {kx: 2}\n", "a.yaml", &warnings);
   EXPECT_TRUE(warnings.empty());
-  // `auto` set explicitly is reported as such.
+  // Restating a default (as profiles/rac.yaml does for every key) is quiet,
+  // `auto` included.
   warnings.clear();
-  LoadConfigText("controller: {bandwidth: auto}\n", "a.yaml", &warnings);
-  EXPECT_THAT(warnings, ElementsAre("controller.bandwidth = auto has no effect yet (bandwidth gain "
+  LoadConfigText("controller: {bandwidth: auto, kv: 2.4}\n", "a.yaml", &warnings);
+  EXPECT_TRUE(warnings.empty());
+  warnings.clear();
+  LoadConfigText("controller: {bandwidth: 8}\n", "a.yaml", &warnings);
+  EXPECT_THAT(warnings, ElementsAre("controller.bandwidth = 8 has no effect yet (bandwidth gain "
                                     "scheduling arrives with issue 5)"));
 }
 

@@ -2,6 +2,7 @@
 // gives exactly a default-constructed Params. RenderConfigYaml round-trips.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include <string>
 #include <vector>
@@ -32,14 +33,26 @@ const std::string kRac = std::string(DIFFCTL_SOURCE_DIR) + "/profiles/rac.yaml";
 TEST(Profile, RacEqualsTheDefaults) { ExpectSameParams(LoadConfigFile(kRac), Params{}); }
 
 TEST(Profile, RacSetsEveryKeyExplicitly) {
-  // Every config key not in effect yet warns once, so every one is present.
+  // The profile documents the robot: every config key appears in it.
+  const YAML::Node root = YAML::LoadFile(kRac);
+  for (const KeySpec& key : Schema()) {
+    if (key.scope != KeyScope::kConfig) continue;
+    YAML::Node node = YAML::Clone(root);
+    std::string_view rest = key.path;
+    bool found = true;
+    while (found && !rest.empty()) {
+      const std::size_t dot = rest.find('.');
+      const std::string part(rest.substr(0, dot));
+      rest = dot == std::string_view::npos ? std::string_view{} : rest.substr(dot + 1);
+      found = node.IsMap() && node[part];
+      if (found) node = node[part];
+    }
+    EXPECT_TRUE(found) << key.path << " is missing from profiles/rac.yaml";
+  }
+  // It restates the defaults, so loading it warns about nothing.
   std::vector<std::string> warnings;
   LoadConfigFile(kRac, &warnings);
-  std::size_t pending = 0;
-  for (const KeySpec& key : Schema()) {
-    if (key.scope == KeyScope::kConfig && !key.availability.in_effect) ++pending;
-  }
-  EXPECT_EQ(warnings.size(), pending);
+  EXPECT_TRUE(warnings.empty());
 }
 
 TEST(Profile, RelativePathFromTheRepoRoot) {

@@ -271,26 +271,21 @@ TEST(ScenarioLoader, NotAvailableYetInThePlantAndCamera) {
 }
 
 TEST(ScenarioLoader, WarningsForKeysNotInEffect) {
+  // plant.mass_scale = 1 restates the default: quiet (any other value is an error today).
   const Scenario s = Load("controller: {kv: 3}\nplant: {mass_scale: 1}\nvision: {rate_hz: 60}\n");
   EXPECT_THAT(
       s.warnings,
       ElementsAre(
           "controller.kv = 3 has no effect yet (MRAC arrives with issue 4)",
-          "plant.mass_scale = 1 has no effect yet (the dynamic plant arrives with issue 4)",
           "vision.rate_hz = 60 has no effect yet (the simulated camera arrives with issue 3)"));
 }
 
 TEST(ScenarioLoader, WarningsIncludeTheConfigFile) {
-  // rac.yaml sets every key, so every config key not in effect yet warns once.
+  // rac.yaml restates the defaults (quiet); the override of an inert key warns.
   const Scenario s =
       LoadScenarioText("config: profiles/rac.yaml\ncontroller: {kv: 3}\n", kName, ".");
-  std::size_t pending = 0;
-  for (const KeySpec& key : Schema()) {
-    if (key.scope == KeyScope::kConfig && !key.availability.in_effect) ++pending;
-  }
-  EXPECT_EQ(s.warnings.size(), pending);
   EXPECT_THAT(s.warnings,
-              testing::Contains("controller.kv = 3 has no effect yet (MRAC arrives with issue 4)"));
+              ElementsAre("controller.kv = 3 has no effect yet (MRAC arrives with issue 4)"));
 }
 
 // ---- commands ----------------------------------------------------------------------
