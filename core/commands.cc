@@ -31,6 +31,12 @@ constexpr double kMaxPointTolerance_m = 1.0;
 //
 // `cmd` is the protocol name; `field` the field's name as the sender wrote it
 // (with a "points[i]." prefix for point lists, held in a stack buffer).
+// The quick test of a point's position (finite, in the field) that the
+// detailed checks below repeat with a message when it fails.
+bool InsideField(const Waypoint& p, const FieldParams& f) {
+  return p.x_m >= f.x_min_m && p.x_m <= f.x_max_m && p.y_m >= f.y_min_m && p.y_m <= f.y_max_m;
+}
+
 class Checker {
  public:
   Checker(const char* cmd, Message* why) : cmd_(cmd), why_(why) {}
@@ -172,7 +178,9 @@ bool ValidateCommand(const Command& c, const Params& params, Message* why) {
       }
       // Positions only: a path point's heading and tolerance are not used (MATH.md §9).
       for (std::size_t i = 0; i < c.points.size(); ++i) {
-        if (!check.InField(Checker::Index(prefix, i), c.points[i].x_m, c.points[i].y_m, field)) {
+        // The message (and its formatting) only for a point that fails.
+        if (!InsideField(c.points[i], field) &&
+            !check.InField(Checker::Index(prefix, i), c.points[i].x_m, c.points[i].y_m, field)) {
           return false;
         }
       }

@@ -373,7 +373,7 @@ void Planner::NextSegment(double t_s) {
     knots_total_ = segment_.kind == SegmentKind::kLine
                        ? static_cast<std::int64_t>(std::ceil(segment_.trapezoid.distance() / planner_.spacing_m - 1e-9))
                        : 0;
-    RefreshVirtualPoints(true);
+    RefreshVirtualPoints(false);
     return;
   }
   // The queue is empty: the leg (or path) is done.
@@ -398,39 +398,44 @@ void Planner::NextSegment(double t_s) {
   }
 }
 
-void Planner::RefreshVirtualPoints(bool force) {
-  const bool line_like = segment_.kind == SegmentKind::kLine ||
-                         segment_.kind == SegmentKind::kChapterPoints ||
-                         (segment_.kind == SegmentKind::kVelocity && segment_.speed >= 0.0 &&
-                          segment_.w_ramp.At(INFINITY).v == 0.0 && segment_.w_ramp.ramp_duration_s() == 0.0);
-  const bool on_path = segment_.kind == SegmentKind::kPath;
-  if (!line_like && !on_path) {
-    if (num_points_ != 0) {
-      num_points_ = 0;
-      ++points_version_;
+bool Planner::KnotPoint(std::int64_t k, Pose2* out) const {
+  double along = static_cast<double>(k) * planner_.spacing_m;
+  switch (segment_.kind) {
+    case SegmentKind::kLine:
+      if (k > knots_total_) return false;
+      along = std::min(along, segment_.trapezoid.distance());  // the last knot is the target
+      break;
+    case SegmentKind::kPath: {
+      if (along > path_.length_m() + 1e-12) return false;
+      int hint = path_hint_;
+      *out = path_.Evaluate(along, &hint).pose;
+      return true;
     }
-    return;
+    case SegmentKind::kChapterPoints: break;
+    case SegmentKind::kVelocity:
+      if (IsStraightVelocity(segment_) && segment_.speed >= 0.0) break;
+      return false;
+    default: return false;
   }
-  if (!force && num_points_ > 0) {
-    // Shift by one when the first point was passed; add one at the end.
+  *out = {segment_.anchor.x + along * segment_.cos_dir, segment_.anchor.y + along * segment_.sin_dir,
+          segment_.direction};
+  return true;
+}
+
+void Planner::RefreshVirtualPoints(bool shift_by_one) {
+  if (shift_by_one && num_points_ > 0) {
+    // The first point was passed: drop it and add one at the far end.
+    std::copy(points_.begin() + 1, points_.begin() + num_points_, points_.begin());
+    --num_points_;
+    if (num_points_ == kVirtualPointWindow - 1 &&
+        KnotPoint(knot_ + kVirtualPointWindow - 1, &points_[num_points_])) {
+      ++num_points_;
+    }
+    ++points_version_;
     return;
   }
   int n = 0;
-  for (std::int64_t k = knot_; n < kVirtualPointWindow; ++k) {
-    double along = static_cast<double>(k) * planner_.spacing_m;
-    if (segment_.kind == SegmentKind::kLine) {
-      if (k > knots_total_) break;
-      along = std::min(along, segment_.trapezoid.distance());
-    }
-    if (on_path) {
-      if (along > path_.length_m() + 1e-12) break;
-      int hint = path_hint_;
-      points_[n++] = path_.Evaluate(along, &hint).pose;
-    } else {
-      points_[n++] = {segment_.anchor.x + along * segment_.cos_dir,
-                      segment_.anchor.y + along * segment_.sin_dir, segment_.direction};
-    }
-  }
+  while (n < kVirtualPointWindow && KnotPoint(knot_ + n, &points_[n])) ++n;
   num_points_ = n;
   ++points_version_;
 }

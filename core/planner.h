@@ -141,7 +141,8 @@ class Planner {
   Twist2 TravelBetween(double tau0, double tau1) const; // (Δs, Δh) of closed-form segments
   PathEntry AdvancePath(const PathEntry& from, double dtau);
   void HoldAt(const Pose2& pose);
-  void RefreshVirtualPoints(bool force);
+  void RefreshVirtualPoints(bool shift_by_one);
+  bool KnotPoint(std::int64_t k, Pose2* out) const;  // virtual point k of the segment
   double SegmentDuration(const Segment& s) const;
   Segment MakeTurn(const Pose2& at, double goal_h) const;
   Segment MakeLine(const Pose2& from, double direction, double distance, double v0) const;

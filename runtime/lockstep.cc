@@ -58,9 +58,12 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   for (const TimedCommand& c : scenario.commands) all_commands.push_back(c.command);
 
   const auto wall_start = std::chrono::steady_clock::now();
+  // Countdowns instead of n % period: the loop runs at the physics rate.
+  std::int64_t to_control = 0, to_supervisor = 0;
   for (std::int64_t n = 0;; ++n) {
     const double t = static_cast<double>(n) / rate;
-    if (n % control_every == 0) {
+    if (to_control-- == 0) {
+      to_control = control_every - 1;
       // Commands due by now, in file order.
       const std::size_t first = next_command;
       while (next_command < scenario.commands.size() && scenario.commands[next_command].t_s <= t + 1e-12) {
@@ -111,7 +114,8 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
       est_xy.Add(std::hypot(r.estimate.x - truth.x, r.estimate.y - truth.y));
       if (sink != nullptr) sink->OnCycle(r, truth, xt);
     }
-    if (n % supervisor_every == 0) {
+    if (to_supervisor-- == 0) {
+      to_supervisor = supervisor_every - 1;
       decision = supervisor.Step(cycle.supervisor_input());
       have_decision = decision.arrived || decision.abort;
       if (decision.arrived) {
