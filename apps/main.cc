@@ -39,7 +39,7 @@ int RunSim(const std::string& scenario_path, const std::string& log_path,
 int main(int argc, char** argv) {
   CLI::App app{"diffctl: real-time motion controller for differential-drive mobile robots.\n"
                "Plans virtual points, tracks them with a Lyapunov (Kanayama) law, and runs on a\n"
-               "built-in simulated robot. Math: docs/ and MATH.md; config keys: docs/config.md."};
+               "built-in simulated robot. Math: docs/math.md; config keys: docs/config.md."};
   app.set_version_flag("--version", std::string("diffctl ") + DIFFCTL_VERSION);
   app.require_subcommand(1);
 

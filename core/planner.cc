@@ -97,6 +97,14 @@ Planner::Segment Planner::MakeLine(const Pose2& from, double direction, double d
   s.cos_dir = std::cos(direction);
   s.sin_dir = std::sin(direction);
   s.trapezoid = TrapezoidProfile(distance, v0, planner_.speed_mps, ramps_.accel_mps2);
+  s.v0 = v0;
+  return s;
+}
+
+Planner::Segment Planner::Aimed(Segment s, double x_m, double y_m) {
+  s.aim = true;
+  s.goal_x = x_m;
+  s.goal_y = y_m;
   return s;
 }
 
@@ -251,7 +259,9 @@ void Planner::StartLeg(int index, const Pose2& from, double t_s) {
   if (planner_.mode == PlannerMode::kChapter) {
     // Chapter mode: turn if |θ_v| > threshold, then virtual points with S = ∞;
     // the supervisor decides arrival (MATH.md §3).
-    if (std::abs(theta_v) > planner_.turn_in_place_threshold_rad) PushSegment(MakeTurn(from, psi));
+    if (std::abs(theta_v) > planner_.turn_in_place_threshold_rad) {
+      PushSegment(Aimed(MakeTurn(from, psi), goal.x_m, goal.y_m));
+    }
     Segment points;
     points.kind = SegmentKind::kChapterPoints;
     points.direction = psi;
@@ -277,9 +287,9 @@ void Planner::StartLeg(int index, const Pose2& from, double t_s) {
       PushSegment(stop);
     }
     if (v0 == 0.0 && distance > 1e-9 && std::abs(theta_v) > supervisor_.heading_tolerance_rad) {
-      PushSegment(MakeTurn(from, psi));
+      PushSegment(Aimed(MakeTurn(from, psi), goal.x_m, goal.y_m));
     }
-    if (distance > 1e-9) PushSegment(MakeLine(from, psi, distance, v0));
+    if (distance > 1e-9) PushSegment(Aimed(MakeLine(from, psi, distance, v0), goal.x_m, goal.y_m));
     if (goal.has_heading) PushSegment(MakeTurn({goal.x_m, goal.y_m, psi}, goal.h_rad));
   }
   reference_.track = true;
@@ -308,9 +318,9 @@ void Planner::StartPath(const Pose2& estimate, double t_s) {
   if (distance > planner_.leash_m) {
     const double psi = std::atan2(dy, dx);
     if (std::abs(WrapAngle(psi - at.h)) > supervisor_.heading_tolerance_rad) {
-      PushSegment(MakeTurn(at, psi));
+      PushSegment(Aimed(MakeTurn(at, psi), start.pose.x, start.pose.y));
     }
-    PushSegment(MakeLine(at, psi, distance, 0.0));
+    PushSegment(Aimed(MakeLine(at, psi, distance, 0.0), start.pose.x, start.pose.y));
     at = {start.pose.x, start.pose.y, psi};
   }
   if (std::abs(WrapAngle(start.pose.h - at.h)) > planner_.turn_in_place_threshold_rad) {
@@ -342,14 +352,25 @@ void Planner::NextSegment(double t_s) {
     --queue_size_;
     // Anchor at where the ghost is now (the end of the previous segment, or
     // the command's anchor for the first one); a line keeps its direction.
+    // Turns and aimed lines are rebuilt from where the ghost really is, so a
+    // stop before them (which moves the ghost on) cannot spoil the geometry.
+    const double aim_dx = next.goal_x - ghost_.x, aim_dy = next.goal_y - ghost_.y;
+    const bool can_aim = next.aim && std::hypot(aim_dx, aim_dy) > 1e-9;
     switch (next.kind) {
       case SegmentKind::kLine:
+        if (next.aim) {
+          next = MakeLine(ghost_, can_aim ? std::atan2(aim_dy, aim_dx) : ghost_.h,
+                          std::hypot(aim_dx, aim_dy), next.v0);
+        }
+        next.anchor = {ghost_.x, ghost_.y, next.direction};
+        break;
       case SegmentKind::kChapterPoints:
         next.anchor = {ghost_.x, ghost_.y, next.direction};
         break;
       case SegmentKind::kTurn:
       case SegmentKind::kChapterTurn:
-        next.anchor = ghost_;
+        next = MakeTurn(ghost_, next.aim ? (can_aim ? std::atan2(aim_dy, aim_dx) : ghost_.h)
+                                         : next.direction);
         break;
       case SegmentKind::kVelocity:
         next.anchor = {ghost_.x, ghost_.y, next.speed < 0.0 ? ghost_.h : next.direction};

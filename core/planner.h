@@ -122,7 +122,11 @@ class Planner {
     double turn_sign = 1.0;
     RampProfile v_ramp, w_ramp; // velocity segments
     double speed = 0.0;         // chapter points: v_r
+    double v0 = 0.0;            // line: speed at its start
+    bool aim = false;           // turn / line towards (goal_x, goal_y), rebuilt when it starts
+    double goal_x = 0.0, goal_y = 0.0;
   };
+  static Segment Aimed(Segment s, double x_m, double y_m);
 
   void Clear();
   void StartLeg(int index, const Pose2& from, double t_s);  // set_point / trajectory leg

@@ -214,6 +214,27 @@ TEST(PlannerTest, SetVelocityWithALargeTurnStopsTurnsAndGoes) {
   EXPECT_TRUE(Near(planner.reference().twist.v, 0.2, {.abs = 1e-12}));
 }
 
+TEST(PlannerTest, SetPointWhileMovingElsewhereStopsThenReachesTheTarget) {
+  Params p = TestParams(0.01);
+  Planner planner(p);
+  Command c;
+  c.type = CommandType::kSetVelocity;
+  c.v_mps = 0.3;
+  c.angle_rad = 0.0;
+  c.has_w = true;
+  c.w_radps = 0.4;  // on an arc, so the stop also turns the ghost a little
+  ASSERT_TRUE(planner.Accept(c, {}, 0.0));
+  RunIdeal(&planner, 0.0, 2.0, 0.01, [](double, const Reference&) {});
+  // The target is behind and to the side: the ghost comes to rest on its arc
+  // first, then turns to face the target from where it stopped, and drives.
+  const Pose2 here = planner.reference().pose;
+  ASSERT_TRUE(planner.Accept(SetPoint(here.x - 0.5, here.y + 0.8), here, 2.01));
+  RunIdeal(&planner, 2.01, 20.0, 0.01, [](double, const Reference&) {});
+  EXPECT_EQ(planner.mode(), MotionMode::kHold);
+  EXPECT_TRUE(Near(planner.reference().pose.x, here.x - 0.5, {.abs = 1e-9}));
+  EXPECT_TRUE(Near(planner.reference().pose.y, here.y + 0.8, {.abs = 1e-9}));
+}
+
 TEST(PlannerTest, SetAngularVelocityTurnsOnTheSpot) {
   Params p = TestParams(0.01);
   Planner planner(p);

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# The diffctl CLI: help, version, sim outputs, and errors that name what was
+# wrong with a non-zero exit. Usage: cli_test.sh BUILD/bin/diffctl
+set -u
+bin=$1
+cd "$(dirname "$0")/../.."
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+passes=0
+check() {  # name, condition (as a command)
+  if eval "$2"; then passes=$((passes + 1)); else echo "FAIL: $1"; failures=$((failures + 1)); fi
+}
+
+"$bin" --help > "$tmp/help" 2>&1
+check "help exits 0" "[ $? -eq 0 ]"
+check "help lists sim" "grep -q 'sim' '$tmp/help'"
+check "help lists check" "grep -q 'check' '$tmp/help'"
+"$bin" sim --help > "$tmp/simhelp" 2>&1
+check "sim --help names --log and --summary" "grep -q -- '--log' '$tmp/simhelp' && grep -q -- '--summary' '$tmp/simhelp'"
+check "version" "\"$bin\" --version | grep -q 'diffctl [0-9]'"
+
+"$bin" sim scenarios/demo/square_trajectory.yaml --log "$tmp/log.csv" --summary "$tmp/s.json" -q
+check "sim exits 0" "[ $? -eq 0 ]"
+check "log header has the DESIGN.md §7 columns" "head -1 '$tmp/log.csv' | grep -q '^t,x,y,h,x_est,y_est,h_est,p_xx,p_xy,p_xh,p_yy,p_yh,p_hh,x_ref,y_ref,h_ref,e_x,e_y,e_h,v_ref,w_ref,v_d,w_d,v,w,tau_l,tau_r,duty_l,duty_r,theta_1,theta_2,theta_3,theta_4,vision,mode'"
+check "one log row per cycle" "[ \$((\$(wc -l < '$tmp/log.csv') - 1)) -eq \$(grep -o '\"cycles\": [0-9]*' '$tmp/s.json' | grep -o '[0-9]*$') ]"
+for key in rms_cross_track_m max_cross_track_m final_position_error_m final_heading_error_rad ekf_rmse_xy_m ekf_nees_mean cycles wall_s sim_s realtime_factor; do
+  check "summary has $key" "grep -q '\"$key\"' '$tmp/s.json'"
+done
+
+printf 'duration: 5\ncontroler: {kx: 1}\n' > "$tmp/bad.yaml"
+"$bin" sim "$tmp/bad.yaml" > "$tmp/out" 2> "$tmp/err"
+check "bad scenario exits non-zero" "[ $? -ne 0 ]"
+check "bad scenario names file, line and key" "grep -q 'bad.yaml:2' '$tmp/err' && grep -q 'controler' '$tmp/err'"
+printf 'duration: 5\ncommands:\n  - {t: 0, cmd: set_velocity, v: 9, angle: 0}\n' > "$tmp/fast.yaml"
+"$bin" check "$tmp/fast.yaml" > "$tmp/out" 2> "$tmp/err"
+check "out-of-range command exits non-zero" "[ $? -ne 0 ]"
+check "out-of-range command names the limit" "grep -q 'limits.v_max' '$tmp/err'"
+"$bin" check scenarios/demo/figure_eight.yaml > "$tmp/out" 2>&1
+check "check accepts a good scenario" "[ $? -eq 0 ] && grep -q ': ok' '$tmp/out'"
+"$bin" check --config profiles/rac.yaml > "$tmp/out" 2>&1
+check "check --config accepts rac.yaml" "[ $? -eq 0 ]"
+"$bin" sim /nonexistent.yaml > "$tmp/out" 2>&1
+check "missing file exits non-zero" "[ $? -ne 0 ]"
+
+echo "$passes passed, $failures failed"
+[ "$failures" -eq 0 ]
