@@ -5,8 +5,8 @@
 #include <iostream>
 #include <string>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include "config/scenario.h"
 #include "io/log_writer.h"
@@ -37,16 +37,18 @@ int RunSim(const std::string& scenario_path, const std::string& log_path,
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"diffctl: real-time motion controller for differential-drive mobile robots.\n"
-               "Plans virtual points, tracks them with a Lyapunov (Kanayama) law, and runs on a\n"
-               "built-in simulated robot. Math: docs/math.md; config keys: docs/config.md."};
+  CLI::App app{
+      "diffctl: real-time motion controller for differential-drive mobile robots.\n"
+      "Plans virtual points, tracks them with a Lyapunov (Kanayama) law, and runs on a\n"
+      "built-in simulated robot. Math: docs/math.md; config keys: docs/config.md."};
   app.set_version_flag("--version", std::string("diffctl ") + DIFFCTL_VERSION);
   app.require_subcommand(1);
 
   std::string scenario_path, log_path, summary_path;
   bool quiet = false;
-  CLI::App* sim = app.add_subcommand("sim", "Run a scenario in lockstep (simulated time, deterministic) "
-                                             "and print its summary as JSON.");
+  CLI::App* sim = app.add_subcommand("sim",
+                                     "Run a scenario in lockstep (simulated time, deterministic) "
+                                     "and print its summary as JSON.");
   sim->add_option("scenario", scenario_path, "Scenario file (YAML, see docs/config.md)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -55,8 +57,11 @@ int main(int argc, char** argv) {
   sim->add_flag("-q,--quiet", quiet, "Do not print the summary on stdout");
 
   std::string check_path;
-  CLI::App* check = app.add_subcommand("check", "Validate a config or scenario file and report the first error.");
-  check->add_option("file", check_path, "Config (profiles/*.yaml) or scenario file")->required()->check(CLI::ExistingFile);
+  CLI::App* check =
+      app.add_subcommand("check", "Validate a config or scenario file and report the first error.");
+  check->add_option("file", check_path, "Config (profiles/*.yaml) or scenario file")
+      ->required()
+      ->check(CLI::ExistingFile);
   bool check_config = false;
   check->add_flag("--config", check_config, "Treat the file as a robot config, not a scenario");
 

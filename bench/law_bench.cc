@@ -32,7 +32,8 @@ std::array<LawInput, kInputs> MakeInputs() {
   std::array<LawInput, kInputs> inputs{};
   for (LawInput& in : inputs) {
     in.ghost = {pos(rng), pos(rng), head(rng)};
-    in.robot = {in.ghost.x + offset(rng), in.ghost.y + offset(rng), WrapAngle(in.ghost.h + offset(rng))};
+    in.robot = {in.ghost.x + offset(rng), in.ghost.y + offset(rng),
+                WrapAngle(in.ghost.h + offset(rng))};
     in.reference = {speed(rng), turn(rng)};
   }
   return inputs;
@@ -41,7 +42,8 @@ std::array<LawInput, kInputs> MakeInputs() {
 void BM_TrackingLaw(benchmark::State& state) {
   const std::array<LawInput, kInputs> inputs = MakeInputs();
   LimitsParams limits;
-  limits.saturation = state.range(0) == 0 ? WheelSaturation::kKeepTurnRate : WheelSaturation::kKeepCurvature;
+  limits.saturation =
+      state.range(0) == 0 ? WheelSaturation::kKeepTurnRate : WheelSaturation::kKeepCurvature;
   const DriveGeometry geometry = RobotParams{}.geometry();
   const TrackingGains gains;  // MATH.md §2 defaults: K_x 1, K_y 36, K_h 2.4
   std::size_t i = 0;

@@ -467,7 +467,8 @@ std::vector<std::string> InertKeyWarnings(const LoadState& st) {
   static const Scenario defaults;
   for (const KeySpec& key : Schema()) {
     if (key.availability.in_effect || !st.set_keys.count(key.path)) continue;
-    if (FormatValue(key.value, key.read(st.scenario)) == FormatValue(key.value, key.read(defaults))) {
+    if (FormatValue(key.value, key.read(st.scenario)) ==
+        FormatValue(key.value, key.read(defaults))) {
       continue;
     }
     warnings.push_back(std::string(key.path) + " = " +

@@ -8,12 +8,18 @@ namespace diffctl {
 
 std::string_view CommandName(CommandType type) {
   switch (type) {
-    case CommandType::kSetVelocity: return "set_velocity";
-    case CommandType::kSetAngularVelocity: return "set_angular_velocity";
-    case CommandType::kSetPoint: return "set_point";
-    case CommandType::kSetTrajectory: return "set_trajectory";
-    case CommandType::kFollowPath: return "follow_path";
-    case CommandType::kHalt: return "halt";
+    case CommandType::kSetVelocity:
+      return "set_velocity";
+    case CommandType::kSetAngularVelocity:
+      return "set_angular_velocity";
+    case CommandType::kSetPoint:
+      return "set_point";
+    case CommandType::kSetTrajectory:
+      return "set_trajectory";
+    case CommandType::kFollowPath:
+      return "follow_path";
+    case CommandType::kHalt:
+      return "halt";
   }
   return "unknown";
 }
@@ -130,7 +136,8 @@ class Checker {
     if (!Finite(name, value)) return false;
     if (value >= lo && value <= hi) return true;
     if (why_ != nullptr) {
-      why_->Set("%s: %s = %g m is outside the field [%g, %g] m (%s)", cmd_, name, value, lo, hi, key);
+      why_->Set("%s: %s = %g m is outside the field [%g, %g] m (%s)", cmd_, name, value, lo, hi,
+                key);
     }
     return false;
   }
@@ -157,7 +164,8 @@ bool ValidateCommand(const Command& c, const Params& params, Message* why) {
       // The angle may take any finite value: the planner wraps it (MATH.md §1).
       return check.Symmetric("v", c.v_mps, limits.v_max_mps, "m/s", "limits.v_max") &&
              check.Finite("angle", c.angle_rad) &&
-             (!c.has_w || check.Symmetric("w", c.w_radps, limits.w_max_radps, "rad/s", "limits.w_max"));
+             (!c.has_w ||
+              check.Symmetric("w", c.w_radps, limits.w_max_radps, "rad/s", "limits.w_max"));
     case CommandType::kSetAngularVelocity:
       return check.Symmetric("w", c.w_radps, limits.w_max_radps, "rad/s", "limits.w_max");
     case CommandType::kSetPoint:
@@ -172,7 +180,8 @@ bool ValidateCommand(const Command& c, const Params& params, Message* why) {
       }
       return true;
     case CommandType::kFollowPath:
-      if (!check.Count(c.points.size(), 2, params.planner.max_path_points, "planner.max_path_points") ||
+      if (!check.Count(c.points.size(), 2, params.planner.max_path_points,
+                       "planner.max_path_points") ||
           !check.PositiveSpeed(c.v_mps, limits.v_max_mps)) {
         return false;
       }

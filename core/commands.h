@@ -42,8 +42,8 @@ struct Command {
   double angle_rad = 0.0;  // set_velocity direction
   double w_radps = 0.0;    // set_angular_velocity; set_velocity when has_w
   bool has_w = false;
-  bool robot_frame = false;  // set_velocity: angle relative to the robot's heading
-  Waypoint target;           // set_point
+  bool robot_frame = false;          // set_velocity: angle relative to the robot's heading
+  Waypoint target;                   // set_point
   std::span<const Waypoint> points;  // set_trajectory, follow_path
 };
 

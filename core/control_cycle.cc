@@ -21,9 +21,10 @@ void ControlCycle::ApplyCommand(const Command& command, const Pose2& estimate, d
   }
   if (!planner_.Accept(command, estimate, t_s)) {
     ++counters_.commands_rejected;
-    last_rejection_.Set("%s: does not fit the planner's buffers (planner.max_path_points, "
-                        "planner.max_trajectory_points) or the path is degenerate",
-                        CommandName(command.type).data());
+    last_rejection_.Set(
+        "%s: does not fit the planner's buffers (planner.max_path_points, "
+        "planner.max_trajectory_points) or the path is degenerate",
+        CommandName(command.type).data());
     return;
   }
   ++counters_.commands_accepted;
@@ -37,13 +38,13 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
 
   // Steps 1–3 (encoders, EKF) arrive with issue 3: the measurement is the estimate.
   const bool pose_ok = IsFinite(in.pose) && std::isfinite(in.t_s);
-  const Pose2 estimate = pose_ok ? Pose2{in.pose.x, in.pose.y, WrapAngle(in.pose.h)} : last_estimate_;
+  const Pose2 estimate =
+      pose_ok ? Pose2{in.pose.x, in.pose.y, WrapAngle(in.pose.h)} : last_estimate_;
 
   // halt first, whatever else is queued; then the commands in order.
   if (in.halt) planner_.Halt(estimate);
   for (const Command& command : in.commands) ApplyCommand(command, estimate, in.t_s);
-  if (in.supervisor != nullptr &&
-      in.supervisor->command_id == planner_.target().command_id) {
+  if (in.supervisor != nullptr && in.supervisor->command_id == planner_.target().command_id) {
     if (in.supervisor->abort) {
       planner_.Halt(estimate, /*aborted=*/true);
     } else if (in.supervisor->arrived) {

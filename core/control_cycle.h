@@ -23,10 +23,10 @@
 namespace diffctl {
 
 struct CycleInput {
-  double t_s = 0.0;                    // the cycle's start time
-  Pose2 pose;                          // pose measurement used as the estimate
-  std::span<const Command> commands;   // received since the last cycle, oldest first
-  bool halt = false;                   // the halt flag: honoured first, whatever is queued
+  double t_s = 0.0;                   // the cycle's start time
+  Pose2 pose;                         // pose measurement used as the estimate
+  std::span<const Command> commands;  // received since the last cycle, oldest first
+  bool halt = false;                  // the halt flag: honoured first, whatever is queued
   const SupervisorDecision* supervisor = nullptr;  // decision of the last supervisor step
 };
 
@@ -38,11 +38,11 @@ struct CycleRecord {
   bool has_covariance = false;
   Reference reference;
   PoseError error;
-  Twist2 desired;                      // (v_d, ω_d) after clamps and wheel saturation
+  Twist2 desired;  // (v_d, ω_d) after clamps and wheel saturation
   MotionMode mode = MotionMode::kIdle;
   bool clamped = false;
   bool wheel_saturated = false;
-  bool fault = false;                  // a non-finite value made this cycle output zero
+  bool fault = false;  // a non-finite value made this cycle output zero
 };
 
 struct CycleCounters {

@@ -23,7 +23,7 @@ double Sinc(double u) {
 }
 
 Pose2 IntegrateUnicycle(const Pose2& p, const Twist2& t, double dt_s) {
-  const double half_turn = 0.5 * t.w * dt_s;  // [rad]
+  const double half_turn = 0.5 * t.w * dt_s;          // [rad]
   const double chord = t.v * dt_s * Sinc(half_turn);  // [m]
   const double mid_heading = p.h + half_turn;
   return {p.x + chord * std::cos(mid_heading), p.y + chord * std::sin(mid_heading),

@@ -15,30 +15,30 @@ namespace diffctl {
 
 /// The robot body. MATH.md §4 "Robot defaults (assumed)".
 struct RobotParams {
-  double mass_kg = 0.6;                 // m
-  double inertia_kgm2 = 6e-4;           // I about the axle midpoint
-  double wheel_radius_m = 0.025;        // R
-  double track_width_m = 0.07;          // L, full distance between the wheels
-  double wheel_inertia_kgm2 = 2e-6;     // J_w = J_wheel + N² J_rotor, per wheel (assumed)
-  double linear_damping_Nspm = 0.2;     // d_v
-  double angular_damping_Nms = 2e-4;    // d_ω
+  double mass_kg = 0.6;               // m
+  double inertia_kgm2 = 6e-4;         // I about the axle midpoint
+  double wheel_radius_m = 0.025;      // R
+  double track_width_m = 0.07;        // L, full distance between the wheels
+  double wheel_inertia_kgm2 = 2e-6;   // J_w = J_wheel + N² J_rotor, per wheel (assumed)
+  double linear_damping_Nspm = 0.2;   // d_v
+  double angular_damping_Nms = 2e-4;  // d_ω
 
   DriveGeometry geometry() const { return {wheel_radius_m, track_width_m}; }
 };
 
 /// DC motor + gearbox + H-bridge per wheel. MATH.md §4 "Motor defaults".
 struct MotorParams {
-  double supply_voltage_V = 12.0;           // V_s
-  double gear_ratio = 3.71;                 // N, motor turns per wheel turn
-  double torque_constant_NmpA = 2.0534e-3;  // k_M of the true motor
+  double supply_voltage_V = 12.0;             // V_s
+  double gear_ratio = 3.71;                   // N, motor turns per wheel turn
+  double torque_constant_NmpA = 2.0534e-3;    // k_M of the true motor
   double back_emf_constant_Vspr = 2.0534e-3;  // k_E [V·s/rad]
-  double resistance_ohm = 30.0;             // R_a
-  double inductance_H = 0.0;                // L_a (0: current follows voltage at once)
-  double current_limit_A = 0.4;             // I_max of the driver
-  double current_constant_ApNm = 487.0;     // k_i at the motor shaft (0.487 A/mN·m)
-  double efficiency = 1.0;                  // η
-  double viscous_friction_Nms = 0.0;        // b_w at the wheel
-  double coulomb_friction_Nm = 0.0;         // τ_c at the wheel
+  double resistance_ohm = 30.0;               // R_a
+  double inductance_H = 0.0;                  // L_a (0: current follows voltage at once)
+  double current_limit_A = 0.4;               // I_max of the driver
+  double current_constant_ApNm = 487.0;       // k_i at the motor shaft (0.487 A/mN·m)
+  double efficiency = 1.0;                    // η
+  double viscous_friction_Nms = 0.0;          // b_w at the wheel
+  double coulomb_friction_Nm = 0.0;           // τ_c at the wheel
 };
 
 /// Quadrature encoder on the motor shaft. MATH.md §6.
@@ -51,11 +51,11 @@ enum class WheelSaturation { kKeepTurnRate, kKeepCurvature };
 
 /// What the robot may be asked to do. MATH.md §2 clamps, §9 wheel saturation.
 struct LimitsParams {
-  double v_max_mps = 0.5;                // |v_c| ≤ v_max
-  double w_max_radps = 6.0;              // |ω_c| ≤ ω_max
-  double wheel_speed_max_radps = 20.0;   // |ω_wheel| ≤ this (0.5 m/s at R = 25 mm)
-  double accel_max_mps2 = 0.3;           // what the motors can give (rac: F_max/m ≈ 0.4)
-  double angular_accel_max_radps2 = 8.0; // likewise for rotation
+  double v_max_mps = 0.5;                 // |v_c| ≤ v_max
+  double w_max_radps = 6.0;               // |ω_c| ≤ ω_max
+  double wheel_speed_max_radps = 20.0;    // |ω_wheel| ≤ this (0.5 m/s at R = 25 mm)
+  double accel_max_mps2 = 0.3;            // what the motors can give (rac: F_max/m ≈ 0.4)
+  double angular_accel_max_radps2 = 8.0;  // likewise for rotation
   WheelSaturation saturation = WheelSaturation::kKeepTurnRate;
 };
 
@@ -64,7 +64,7 @@ enum class GainMode { kManual, kBandwidth };
 
 /// Outer (kinematic) and inner (MRAC) control. MATH.md §2, §5.
 struct ControllerParams {
-  double period_s = 0.052;              // T_c
+  double period_s = 0.052;  // T_c
   TrackingLawForm law = TrackingLawForm::kChapter;
   GainMode gains = GainMode::kManual;
   double kx = 1.0;                      // K_x [1/s]
@@ -87,15 +87,15 @@ enum class PlannerMode { kGhost, kChapter };
 /// Virtual points and ghost profiles. MATH.md §3, §9, §10 P1–P2.
 struct PlannerParams {
   PlannerMode mode = PlannerMode::kGhost;
-  double spacing_m = 0.05;                    // Δs between virtual points
-  std::optional<double> accel_mps2;           // A_r; nullopt = limits.accel_max / 1.2
-  std::optional<double> turn_rate_radps;      // Ω;   nullopt = limits.w_max / 1.2 (ghost mode)
-  std::optional<double> turn_accel_radps2;    // α;   nullopt = limits.angular_accel_max / 1.2
-  double turn_in_place_threshold_rad = 0.5;   // |θ_v| above this: turn first
-  double speed_mps = 0.3;                     // v_f of set_point / set_trajectory legs
-  double leash_m = 0.1;                       // x_l: the ghost waits beyond it
-  int max_path_points = 20000;                // capacity for follow_path (allocated once)
-  int max_trajectory_points = 1000;           // capacity for set_trajectory
+  double spacing_m = 0.05;                   // Δs between virtual points
+  std::optional<double> accel_mps2;          // A_r; nullopt = limits.accel_max / 1.2
+  std::optional<double> turn_rate_radps;     // Ω;   nullopt = limits.w_max / 1.2 (ghost mode)
+  std::optional<double> turn_accel_radps2;   // α;   nullopt = limits.angular_accel_max / 1.2
+  double turn_in_place_threshold_rad = 0.5;  // |θ_v| above this: turn first
+  double speed_mps = 0.3;                    // v_f of set_point / set_trajectory legs
+  double leash_m = 0.1;                      // x_l: the ghost waits beyond it
+  int max_path_points = 20000;               // capacity for follow_path (allocated once)
+  int max_trajectory_points = 1000;          // capacity for set_trajectory
 };
 
 /// Distance-to-target supervision. MATH.md §3.
@@ -105,10 +105,10 @@ struct SupervisorParams {
   double tolerance_x_m = 0.016;        // virtual point "achieved" window
   double tolerance_y_m = 0.010;
   double tolerance_h_rad = 0.5;
-  double pass_by_distance_m = 0.05;    // passed-by arrival only this close
-  double heading_tolerance_rad = 0.05; // final turn to h_T done within this
-  double arrival_timeout_s = 10.0;     // after the ghost reached a target; 0 = never abort
-  double command_timeout_s = 0.5;      // velocity-command watchdog (issue 7); 0 disables
+  double pass_by_distance_m = 0.05;     // passed-by arrival only this close
+  double heading_tolerance_rad = 0.05;  // final turn to h_T done within this
+  double arrival_timeout_s = 10.0;      // after the ghost reached a target; 0 = never abort
+  double command_timeout_s = 0.5;       // velocity-command watchdog (issue 7); 0 disables
 };
 
 enum class EkfModel { kBias, kPose };
@@ -116,10 +116,10 @@ enum class EkfModel { kBias, kPose };
 /// Extended Kalman filter. MATH.md §7, §7.1 (issue 3).
 struct EkfParams {
   EkfModel model = EkfModel::kBias;
-  double slip_k = 0.02;            // k_s
-  double odometry_k_m = 0.0;       // k_d
-  double odometry_sigma0_m = 3e-5; // σ₀
-  double process_noise = 1e-6;     // q_a = q_g per 10 ms
+  double slip_k = 0.02;             // k_s
+  double odometry_k_m = 0.0;        // k_d
+  double odometry_sigma0_m = 3e-5;  // σ₀
+  double process_noise = 1e-6;      // q_a = q_g per 10 ms
   std::array<double, 3> bias_prior{0.005, 0.005, 0.02};
   double bias_walk = 1e-6;
   double vision_sigma_xy_m = 0.005;
@@ -135,8 +135,9 @@ enum class OverrunPolicy { kWarn, kHalt };
 /// Real-time host (issue 6) and the simulator's physics rate.
 struct RuntimeParams {
   SchedulingPolicy policy = SchedulingPolicy::kFifo;
-  std::array<int, 5> priorities{80, 70, 60, 50, 20};  // control, supervisor, vision, command, telemetry
-  int cpu_affinity = -1;          // -1: no pinning
+  std::array<int, 5> priorities{80, 70, 60, 50,
+                                20};  // control, supervisor, vision, command, telemetry
+  int cpu_affinity = -1;              // -1: no pinning
   bool lock_memory = true;
   double physics_rate_hz = 1000;  // simulator plant step rate
   OverrunPolicy overrun_policy = OverrunPolicy::kWarn;

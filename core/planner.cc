@@ -12,9 +12,9 @@ namespace {
 constexpr double kStill = 1e-9;  // [m/s] or [rad/s]: below this the ghost is at rest
 
 // The chapter's turn phase (MATH.md §3): ω_r → sgn(err)·min(2, √(6|err|)) at ≤ 3 rad/s².
-constexpr double kChapterTurnRate = 2.0;    // [rad/s]
-constexpr double kChapterTurnGain = 6.0;    // [rad/s²]
-constexpr double kChapterTurnAccel = 3.0;   // [rad/s²]
+constexpr double kChapterTurnRate = 2.0;   // [rad/s]
+constexpr double kChapterTurnGain = 6.0;   // [rad/s²]
+constexpr double kChapterTurnAccel = 3.0;  // [rad/s²]
 // The leash rate changes from 1 to 0 in no less than this (ghost mode).
 constexpr double kLeashSlew_s = 0.5;
 
@@ -22,14 +22,22 @@ constexpr double kLeashSlew_s = 0.5;
 
 const char* MotionModeName(MotionMode mode) {
   switch (mode) {
-    case MotionMode::kIdle: return "idle";
-    case MotionMode::kHalted: return "halted";
-    case MotionMode::kVelocity: return "velocity";
-    case MotionMode::kAngularVelocity: return "angular_velocity";
-    case MotionMode::kPoint: return "point";
-    case MotionMode::kTrajectory: return "trajectory";
-    case MotionMode::kPath: return "path";
-    case MotionMode::kHold: return "hold";
+    case MotionMode::kIdle:
+      return "idle";
+    case MotionMode::kHalted:
+      return "halted";
+    case MotionMode::kVelocity:
+      return "velocity";
+    case MotionMode::kAngularVelocity:
+      return "angular_velocity";
+    case MotionMode::kPoint:
+      return "point";
+    case MotionMode::kTrajectory:
+      return "trajectory";
+    case MotionMode::kPath:
+      return "path";
+    case MotionMode::kHold:
+      return "hold";
   }
   return "unknown";
 }
@@ -84,7 +92,8 @@ Planner::Segment Planner::MakeTurn(const Pose2& at, double goal_h) const {
   s.kind = planner_.mode == PlannerMode::kChapter ? SegmentKind::kChapterTurn : SegmentKind::kTurn;
   s.direction = WrapAngle(goal_h);
   s.turn_sign = delta >= 0.0 ? 1.0 : -1.0;
-  s.trapezoid = TrapezoidProfile(std::abs(delta), 0.0, ramps_.turn_rate_radps, ramps_.turn_accel_radps2);
+  s.trapezoid =
+      TrapezoidProfile(std::abs(delta), 0.0, ramps_.turn_rate_radps, ramps_.turn_accel_radps2);
   return s;
 }
 
@@ -111,11 +120,13 @@ Planner::Segment Planner::Aimed(Segment s, double x_m, double y_m) {
 double Planner::SegmentDuration(const Segment& s) const {
   switch (s.kind) {
     case SegmentKind::kTurn:
-    case SegmentKind::kLine: return s.trapezoid.duration_s();
+    case SegmentKind::kLine:
+      return s.trapezoid.duration_s();
     case SegmentKind::kVelocity:
       return s.speed < 0.0 ? std::max(s.v_ramp.ramp_duration_s(), s.w_ramp.ramp_duration_s())
                            : INFINITY;  // speed < 0 marks a ramp to rest
-    default: return INFINITY;  // hold, chapter modes and paths end by their own rules
+    default:
+      return INFINITY;  // hold, chapter modes and paths end by their own rules
   }
 }
 
@@ -188,7 +199,7 @@ void Planner::StartVelocity(const Pose2& estimate, double t_s) {
   const double v_f = set_velocity ? command_.v_mps : 0.0;
   const double w_f = set_velocity ? (command_.has_w ? command_.w_radps : 0.0) : command_.w_radps;
   const double psi = set_velocity ? WrapAngle(command_.robot_frame ? estimate.h + command_.angle_rad
-                                                                    : command_.angle_rad)
+                                                                   : command_.angle_rad)
                                   : estimate.h;
   const double theta_v = WrapAngle(psi - estimate.h);
   const bool moving = reference_.track && (std::abs(reference_.twist.v) > kStill ||
@@ -369,13 +380,14 @@ void Planner::NextSegment(double t_s) {
         break;
       case SegmentKind::kTurn:
       case SegmentKind::kChapterTurn:
-        next = MakeTurn(ghost_, next.aim ? (can_aim ? std::atan2(aim_dy, aim_dx) : ghost_.h)
-                                         : next.direction);
+        next = MakeTurn(
+            ghost_, next.aim ? (can_aim ? std::atan2(aim_dy, aim_dx) : ghost_.h) : next.direction);
         break;
       case SegmentKind::kVelocity:
         next.anchor = {ghost_.x, ghost_.y, next.speed < 0.0 ? ghost_.h : next.direction};
         break;
-      default: break;
+      default:
+        break;
     }
     segment_ = next;
     segment_t0_ = t_s;
@@ -392,7 +404,8 @@ void Planner::NextSegment(double t_s) {
     chapter_turn_rate_ = 0.0;
     knot_ = 1;
     knots_total_ = segment_.kind == SegmentKind::kLine
-                       ? static_cast<std::int64_t>(std::ceil(segment_.trapezoid.distance() / planner_.spacing_m - 1e-9))
+                       ? static_cast<std::int64_t>(
+                             std::ceil(segment_.trapezoid.distance() / planner_.spacing_m - 1e-9))
                        : 0;
     RefreshVirtualPoints(false);
     return;
@@ -432,14 +445,16 @@ bool Planner::KnotPoint(std::int64_t k, Pose2* out) const {
       *out = path_.Evaluate(along, &hint).pose;
       return true;
     }
-    case SegmentKind::kChapterPoints: break;
+    case SegmentKind::kChapterPoints:
+      break;
     case SegmentKind::kVelocity:
       if (IsStraightVelocity(segment_) && segment_.speed >= 0.0) break;
       return false;
-    default: return false;
+    default:
+      return false;
   }
-  *out = {segment_.anchor.x + along * segment_.cos_dir, segment_.anchor.y + along * segment_.sin_dir,
-          segment_.direction};
+  *out = {segment_.anchor.x + along * segment_.cos_dir,
+          segment_.anchor.y + along * segment_.sin_dir, segment_.direction};
   return true;
 }
 
@@ -468,13 +483,19 @@ bool Planner::IsStraightVelocity(const Segment& s) {
 
 ReferenceKind Planner::KindOf(const Segment& s) {
   switch (s.kind) {
-    case SegmentKind::kHold: return ReferenceKind::kHold;
+    case SegmentKind::kHold:
+      return ReferenceKind::kHold;
     case SegmentKind::kTurn:
-    case SegmentKind::kChapterTurn: return ReferenceKind::kTurn;
-    case SegmentKind::kLine: return ReferenceKind::kLine;
-    case SegmentKind::kVelocity: return IsStraightVelocity(s) ? ReferenceKind::kLine : ReferenceKind::kArc;
-    case SegmentKind::kPath: return ReferenceKind::kPath;
-    case SegmentKind::kChapterPoints: return ReferenceKind::kPoints;
+    case SegmentKind::kChapterTurn:
+      return ReferenceKind::kTurn;
+    case SegmentKind::kLine:
+      return ReferenceKind::kLine;
+    case SegmentKind::kVelocity:
+      return IsStraightVelocity(s) ? ReferenceKind::kLine : ReferenceKind::kArc;
+    case SegmentKind::kPath:
+      return ReferenceKind::kPath;
+    case SegmentKind::kChapterPoints:
+      return ReferenceKind::kPoints;
   }
   return ReferenceKind::kNone;
 }
@@ -499,9 +520,12 @@ Pose2 Planner::PoseAt(double tau) const {
       const double along = static_cast<double>(knot_) * planner_.spacing_m;
       return {s.anchor.x + along * s.cos_dir, s.anchor.y + along * s.sin_dir, s.direction};
     }
-    case SegmentKind::kPath: return path_ring_[0].pose;
-    case SegmentKind::kChapterTurn: return ghost_;
-    case SegmentKind::kHold: return s.anchor;
+    case SegmentKind::kPath:
+      return path_ring_[0].pose;
+    case SegmentKind::kChapterTurn:
+      return ghost_;
+    case SegmentKind::kHold:
+      return s.anchor;
   }
   return s.anchor;
 }
@@ -511,10 +535,12 @@ Twist2 Planner::TravelBetween(double tau0, double tau1) const {
   switch (s.kind) {
     case SegmentKind::kTurn:
       return {0.0, s.turn_sign * (s.trapezoid.At(tau1).s - s.trapezoid.At(tau0).s)};
-    case SegmentKind::kLine: return {s.trapezoid.At(tau1).s - s.trapezoid.At(tau0).s, 0.0};
+    case SegmentKind::kLine:
+      return {s.trapezoid.At(tau1).s - s.trapezoid.At(tau0).s, 0.0};
     case SegmentKind::kVelocity:
       return {s.v_ramp.At(tau1).s - s.v_ramp.At(tau0).s, s.w_ramp.At(tau1).s - s.w_ramp.At(tau0).s};
-    default: return {};
+    default:
+      return {};
   }
 }
 
@@ -526,7 +552,8 @@ Planner::PathEntry Planner::AdvancePath(const PathEntry& from, double dtau) {
   PathEntry to = from;
   if (!path_braking_ && from.s >= path_profile_.final_brake_start_m()) {
     path_braking_ = true;
-    path_brake_ = TrapezoidProfile(length - from.s, from.v, std::max(from.v, 1e-6), ramps_.accel_mps2);
+    path_brake_ =
+        TrapezoidProfile(length - from.s, from.v, std::max(from.v, 1e-6), ramps_.accel_mps2);
     path_brake_t_ = 0.0;
     path_brake_s0_ = from.s;
   }
@@ -538,7 +565,8 @@ Planner::PathEntry Planner::AdvancePath(const PathEntry& from, double dtau) {
   } else {
     const double a = ramps_.accel_mps2;
     const double s_pred = from.s + from.v * dtau + 0.5 * a * dtau * dtau;
-    to.v = std::min(from.v + a * dtau, path_profile_.SpeedAt(std::min(s_pred, length), &profile_hint_));
+    to.v = std::min(from.v + a * dtau,
+                    path_profile_.SpeedAt(std::min(s_pred, length), &profile_hint_));
     to.s = std::min(length, from.s + 0.5 * (from.v + to.v) * dtau);
   }
   const PathSpline::Sample sample = path_.Evaluate(to.s, &path_hint_);
@@ -610,8 +638,8 @@ const Reference& Planner::Step(double t_s, const Pose2& estimate) {
       break;
     case SegmentKind::kChapterTurn: {
       const double err = WrapAngle(segment_.direction - ghost_.h);
-      const double w_goal =
-          std::copysign(std::min(kChapterTurnRate, std::sqrt(kChapterTurnGain * std::abs(err))), err);
+      const double w_goal = std::copysign(
+          std::min(kChapterTurnRate, std::sqrt(kChapterTurnGain * std::abs(err))), err);
       chapter_turn_rate_ = std::clamp(w_goal, chapter_turn_rate_ - kChapterTurnAccel * dt,
                                       chapter_turn_rate_ + kChapterTurnAccel * dt);
       ref.twist = {0.0, chapter_turn_rate_};

@@ -40,22 +40,22 @@ enum class ReferenceKind : std::uint8_t { kNone, kHold, kTurn, kLine, kArc, kPat
 /// The reference of one control cycle.
 struct Reference {
   ReferenceKind kind = ReferenceKind::kNone;
-  Pose2 pose;          // q_d: the ghost or the current virtual point
-  Twist2 twist;        // (v_r, ω_r)
-  Twist2 accel;        // (v̇_r, ω̇_r), one-tick-ahead difference (MATH.md §10 P3)
-  bool track = true;   // false: halted, the law is bypassed and (v_c, ω_c) = 0
+  Pose2 pose;         // q_d: the ghost or the current virtual point
+  Twist2 twist;       // (v_r, ω_r)
+  Twist2 accel;       // (v̇_r, ω̇_r), one-tick-ahead difference (MATH.md §10 P3)
+  bool track = true;  // false: halted, the law is bypassed and (v_c, ω_c) = 0
 };
 
 /// The target the supervisor watches.
 struct TargetStatus {
-  bool active = false;       // a set_point / set_trajectory / follow_path target exists
-  int index = 0;             // which target of the command
-  int count = 0;             // how many targets the command has
-  Waypoint target;           // its position (and heading, tolerance)
-  double direction_rad = 0;  // ψ of the leg that ends there
+  bool active = false;         // a set_point / set_trajectory / follow_path target exists
+  int index = 0;               // which target of the command
+  int count = 0;               // how many targets the command has
+  Waypoint target;             // its position (and heading, tolerance)
+  double direction_rad = 0;    // ψ of the leg that ends there
   bool ghost_arrived = false;  // the ghost has finished the leg (ghost mode)
   double ghost_arrived_t_s = 0.0;
-  bool final = false;        // last target of the command
+  bool final = false;            // last target of the command
   std::uint64_t command_id = 0;  // changes with every accepted command
 };
 
@@ -105,25 +105,35 @@ class Planner {
   const Reference& reference() const { return reference_; }
   const VirtualPointCounters& counters() const { return counters_; }
   /// The next virtual points of the active leg (world frame), for display.
-  std::span<const Pose2> virtual_points() const { return {points_.data(), static_cast<size_t>(num_points_)}; }
+  std::span<const Pose2> virtual_points() const {
+    return {points_.data(), static_cast<size_t>(num_points_)};
+  }
   /// Incremented whenever virtual_points() changes.
   std::uint64_t virtual_points_version() const { return points_version_; }
   /// Path of the active follow_path (valid while mode() == kPath or after it).
   const PathSpline& path() const { return path_; }
 
  private:
-  enum class SegmentKind : std::uint8_t { kHold, kTurn, kLine, kVelocity, kPath, kChapterTurn, kChapterPoints };
+  enum class SegmentKind : std::uint8_t {
+    kHold,
+    kTurn,
+    kLine,
+    kVelocity,
+    kPath,
+    kChapterTurn,
+    kChapterPoints
+  };
   struct Segment {
     SegmentKind kind = SegmentKind::kHold;
-    Pose2 anchor;               // start pose (the ghost pose at τ = 0)
-    double direction = 0.0;     // ψ: line direction, turn goal
+    Pose2 anchor;            // start pose (the ghost pose at τ = 0)
+    double direction = 0.0;  // ψ: line direction, turn goal
     double cos_dir = 1.0, sin_dir = 0.0;
-    TrapezoidProfile trapezoid; // line: s(τ); turn: |Δh|(τ)
+    TrapezoidProfile trapezoid;  // line: s(τ); turn: |Δh|(τ)
     double turn_sign = 1.0;
-    RampProfile v_ramp, w_ramp; // velocity segments
-    double speed = 0.0;         // chapter points: v_r
-    double v0 = 0.0;            // line: speed at its start
-    bool aim = false;           // turn / line towards (goal_x, goal_y), rebuilt when it starts
+    RampProfile v_ramp, w_ramp;  // velocity segments
+    double speed = 0.0;          // chapter points: v_r
+    double v0 = 0.0;             // line: speed at its start
+    bool aim = false;            // turn / line towards (goal_x, goal_y), rebuilt when it starts
     double goal_x = 0.0, goal_y = 0.0;
   };
   static Segment Aimed(Segment s, double x_m, double y_m);
@@ -141,8 +151,8 @@ class Planner {
   };
   static bool IsStraightVelocity(const Segment& s);
   static ReferenceKind KindOf(const Segment& s);
-  Pose2 PoseAt(double tau) const;                       // closed-form segments
-  Twist2 TravelBetween(double tau0, double tau1) const; // (Δs, Δh) of closed-form segments
+  Pose2 PoseAt(double tau) const;                        // closed-form segments
+  Twist2 TravelBetween(double tau0, double tau1) const;  // (Δs, Δh) of closed-form segments
   PathEntry AdvancePath(const PathEntry& from, double dtau);
   void HoldAt(const Pose2& pose);
   void RefreshVirtualPoints(bool shift_by_one);
@@ -172,14 +182,14 @@ class Planner {
   static constexpr int kMaxSegments = 4;
   std::array<Segment, kMaxSegments> queue_{};
   int queue_head_ = 0, queue_size_ = 0;
-  Segment segment_;           // running segment
-  double segment_t0_ = 0.0;   // its start time [s]
-  double tau_ = 0.0;          // profile time within it [s] (slowed by the leash)
-  bool segment_done_ = false; // a segment that ends by its own rule has ended
-  double leash_rate_ = 1.0;   // dτ/dt
-  double last_x_e_ = 0.0;     // [m] x_e of the previous cycle, for the leash
+  Segment segment_;            // running segment
+  double segment_t0_ = 0.0;    // its start time [s]
+  double tau_ = 0.0;           // profile time within it [s] (slowed by the leash)
+  bool segment_done_ = false;  // a segment that ends by its own rule has ended
+  double leash_rate_ = 1.0;    // dτ/dt
+  double last_x_e_ = 0.0;      // [m] x_e of the previous cycle, for the leash
   double last_t_ = 0.0;
-  Pose2 ghost_;               // integrated pose for velocity segments
+  Pose2 ghost_;  // integrated pose for velocity segments
   Reference reference_;
   double chapter_turn_rate_ = 0.0;  // ω_r of the chapter's turn phase
 
@@ -196,8 +206,8 @@ class Planner {
   // Virtual points.
   std::array<Pose2, kVirtualPointWindow> points_{};
   int num_points_ = 0;
-  std::int64_t knot_ = 1;          // index of the next virtual point of the leg
-  std::int64_t knots_total_ = 0;   // 0 = unbounded
+  std::int64_t knot_ = 1;         // index of the next virtual point of the leg
+  std::int64_t knots_total_ = 0;  // 0 = unbounded
   std::uint64_t points_version_ = 0;
   VirtualPointCounters counters_;
 };

@@ -31,8 +31,8 @@ class TrapezoidProfile {
   double distance_ = 0.0;
   double v0_ = 0.0;
   double v_peak_ = 0.0;
-  double a1_ = 0.0;  // signed acceleration of phase 1 (v0 → v_peak)
-  double a3_ = 0.0;  // deceleration magnitude of phase 3 (v_peak → 0)
+  double a1_ = 0.0;                        // signed acceleration of phase 1 (v0 → v_peak)
+  double a3_ = 0.0;                        // deceleration magnitude of phase 3 (v_peak → 0)
   double t1_ = 0.0, t2_ = 0.0, t3_ = 0.0;  // phase end times [s]
   double s1_ = 0.0, s2_ = 0.0;             // distance at t1, t2
 };

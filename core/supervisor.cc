@@ -26,8 +26,8 @@ SupervisorDecision Supervisor::Step(const SupervisorInput& in) {
   }
   if (target.index <= confirmed_index_) return out;
 
-  const double tolerance = target.target.tolerance_m > 0.0 ? target.target.tolerance_m
-                                                            : params_.arrival_tolerance_m;
+  const double tolerance =
+      target.target.tolerance_m > 0.0 ? target.target.tolerance_m : params_.arrival_tolerance_m;
   const Pose2 goal{target.target.x_m, target.target.y_m, in.estimate.h};
   const double d = std::hypot(goal.x - in.estimate.x, goal.y - in.estimate.y);
   out.index = target.index;

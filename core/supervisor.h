@@ -15,9 +15,9 @@ namespace diffctl {
 
 struct SupervisorInput {
   double t_s = 0.0;
-  Pose2 estimate;        // pose estimate of the last control cycle
+  Pose2 estimate;  // pose estimate of the last control cycle
   MotionMode mode = MotionMode::kIdle;
-  TargetStatus target;   // what the planner is heading for
+  TargetStatus target;  // what the planner is heading for
 };
 
 struct SupervisorDecision {
@@ -31,7 +31,7 @@ struct SupervisorDecision {
 
 struct SupervisorCounters {
   std::int64_t arrivals = 0;
-  std::int64_t pass_bys = 0;     // arrivals by passing the target
+  std::int64_t pass_bys = 0;  // arrivals by passing the target
   std::int64_t aborts = 0;
   std::int64_t unconfirmed = 0;  // targets the ghost left before the robot was seen there
 };

@@ -22,8 +22,10 @@ LimitedTwist LimitTwist(const LimitsParams& limits, const DriveGeometry& geometr
   if (limits.saturation == WheelSaturation::kKeepCurvature) {
     // One factor for every limit: the fastest wheel moves at |v| + |ω|L/2.
     double scale = 1.0;
-    if (std::abs(cmd.v) > limits.v_max_mps) scale = std::min(scale, limits.v_max_mps / std::abs(cmd.v));
-    if (std::abs(cmd.w) > limits.w_max_radps) scale = std::min(scale, limits.w_max_radps / std::abs(cmd.w));
+    if (std::abs(cmd.v) > limits.v_max_mps)
+      scale = std::min(scale, limits.v_max_mps / std::abs(cmd.v));
+    if (std::abs(cmd.w) > limits.w_max_radps)
+      scale = std::min(scale, limits.w_max_radps / std::abs(cmd.w));
     out.clamped = scale < 1.0;
     const double fastest_wheel_mps = std::abs(cmd.v) + std::abs(cmd.w) * half_track;
     // Compare factors, not fastest·scale with the limit: when v_max = Rω_w,max

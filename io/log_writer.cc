@@ -20,7 +20,8 @@ const std::string& LogHeader() {
 CsvLogWriter::CsvLogWriter(const std::string& path) : path_(path) {
   file_ = std::fopen(path.c_str(), "w");
   if (file_ == nullptr) {
-    throw std::runtime_error(fmt::format("cannot write the log '{}': {}", path, std::strerror(errno)));
+    throw std::runtime_error(
+        fmt::format("cannot write the log '{}': {}", path, std::strerror(errno)));
   }
   std::setvbuf(file_, nullptr, _IOFBF, 1 << 16);
   std::fputs(LogHeader().c_str(), file_);
@@ -37,7 +38,8 @@ void CsvLogWriter::Close() {
   const bool failed = std::ferror(file_) != 0;
   const bool close_failed = std::fclose(file_) != 0;
   file_ = nullptr;
-  if (failed || close_failed) throw std::runtime_error(fmt::format("writing the log '{}' failed", path_));
+  if (failed || close_failed)
+    throw std::runtime_error(fmt::format("writing the log '{}' failed", path_));
 }
 
 namespace {
@@ -75,12 +77,12 @@ void CsvLogWriter::OnCycle(const CycleRecord& r, const Pose2& truth, double cros
   Field(&row, r.reference.twist.w);
   Field(&row, r.desired.v);
   Field(&row, r.desired.w);
-  Empty(&row, 2);   // v, w measured: encoders arrive with issue 3
-  Empty(&row, 8);   // tau_l, tau_r, duty_l, duty_r, theta_1..4: issue 4
+  Empty(&row, 2);    // v, w measured: encoders arrive with issue 3
+  Empty(&row, 8);    // tau_l, tau_r, duty_l, duty_r, theta_1..4: issue 4
   row.append("0,");  // vision: no camera yet
   row.append(MotionModeName(r.mode));
   row.push_back(',');
-  Empty(&row, 3);   // a_l, a_r, g_track: issue 3
+  Empty(&row, 3);  // a_l, a_r, g_track: issue 3
   Field(&row, r.reference.accel.v);
   Field(&row, r.reference.accel.w);
   Field(&row, cross_track_m);

@@ -34,8 +34,11 @@ nlohmann::ordered_json SummaryToJson(const RunSummary& s) {
   j["unconfirmed_targets"] = s.unconfirmed_targets;
   auto events = nlohmann::ordered_json::array();
   for (const ArrivalEvent& e : s.arrival_events) {
-    events.push_back({{"t", e.t_s}, {"index", e.index}, {"distance_m", e.distance_m},
-                      {"true_error_m", e.true_error_m}, {"passed", e.passed}});
+    events.push_back({{"t", e.t_s},
+                      {"index", e.index},
+                      {"distance_m", e.distance_m},
+                      {"true_error_m", e.true_error_m},
+                      {"passed", e.passed}});
   }
   j["arrival_events"] = events;
   j["final_mode"] = s.final_mode;

@@ -17,7 +17,8 @@ std::int64_t StepsPer(double period_s, double rate_hz, const char* key) {
   const double steps = period_s * rate_hz;
   const auto n = static_cast<std::int64_t>(std::llround(steps));
   if (n < 1 || std::abs(steps - static_cast<double>(n)) > 1e-6) {
-    throw ConfigError(std::string(key) + " × runtime.physics_rate must be a whole number of physics steps");
+    throw ConfigError(std::string(key) +
+                      " × runtime.physics_rate must be a whole number of physics steps");
   }
   return n;
 }
@@ -26,7 +27,10 @@ std::int64_t StepsPer(double period_s, double rate_hz, const char* key) {
 struct Rms {
   double sum2 = 0.0;
   std::int64_t n = 0;
-  void Add(double x) { sum2 += x * x; ++n; }
+  void Add(double x) {
+    sum2 += x * x;
+    ++n;
+  }
   double value() const { return n > 0 ? std::sqrt(sum2 / static_cast<double>(n)) : 0.0; }
 };
 
@@ -36,15 +40,18 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   const Params& params = scenario.params;
   const double rate = params.runtime.physics_rate_hz;
   const double dt = 1.0 / rate;
-  const std::int64_t control_every = StepsPer(params.controller.period_s, rate, "controller.period");
-  const std::int64_t supervisor_every = StepsPer(params.supervisor.period_s, rate, "supervisor.period");
+  const std::int64_t control_every =
+      StepsPer(params.controller.period_s, rate, "controller.period");
+  const std::int64_t supervisor_every =
+      StepsPer(params.supervisor.period_s, rate, "supervisor.period");
   const auto total_steps = static_cast<std::int64_t>(std::llround(scenario.duration_s * rate));
 
   ControlCycle cycle(params);
   Supervisor supervisor(params.supervisor);
   KinematicPlant plant(scenario.plant.initial_pose, dt);
   int max_path = 2;
-  for (const TimedCommand& c : scenario.commands) max_path = std::max<int>(max_path, static_cast<int>(c.command.points.size()));
+  for (const TimedCommand& c : scenario.commands)
+    max_path = std::max<int>(max_path, static_cast<int>(c.command.points.size()));
   PolylineTracker polyline(max_path);
   bool on_polyline = false;
 
@@ -66,7 +73,8 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
       to_control = control_every - 1;
       // Commands due by now, in file order.
       const std::size_t first = next_command;
-      while (next_command < scenario.commands.size() && scenario.commands[next_command].t_s <= t + 1e-12) {
+      while (next_command < scenario.commands.size() &&
+             scenario.commands[next_command].t_s <= t + 1e-12) {
         ++next_command;
       }
       const std::span<const Command> due(all_commands.data() + first, next_command - first);
@@ -94,13 +102,15 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
         case ReferenceKind::kPoints:
         case ReferenceKind::kHold: {
           const double psi = r.reference.pose.h;
-          xt = -std::sin(psi) * (truth.x - r.reference.pose.x) + std::cos(psi) * (truth.y - r.reference.pose.y);
+          xt = -std::sin(psi) * (truth.x - r.reference.pose.x) +
+               std::cos(psi) * (truth.y - r.reference.pose.y);
           break;
         }
         case ReferenceKind::kPath:
           if (on_polyline) xt = polyline.Update(truth.x, truth.y);
           break;
-        default: break;
+        default:
+          break;
       }
       if (std::isfinite(xt)) {
         cross_track.Add(xt);
@@ -120,9 +130,9 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
       have_decision = decision.arrived || decision.abort;
       if (decision.arrived) {
         const Waypoint& goal = cycle.planner().target().target;
-        summary.arrival_events.push_back({t, decision.index, decision.distance_m,
-                                          std::hypot(goal.x_m - plant.pose().x, goal.y_m - plant.pose().y),
-                                          decision.passed});
+        summary.arrival_events.push_back(
+            {t, decision.index, decision.distance_m,
+             std::hypot(goal.x_m - plant.pose().x, goal.y_m - plant.pose().y), decision.passed});
       }
       ++summary.supervisor_steps;
     }
@@ -146,7 +156,8 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   summary.final_pose = truth;
   const TargetStatus& target = cycle.planner().target();
   if (target.active) {
-    summary.final_position_error_m = std::hypot(target.target.x_m - truth.x, target.target.y_m - truth.y);
+    summary.final_position_error_m =
+        std::hypot(target.target.x_m - truth.x, target.target.y_m - truth.y);
     const double h_goal = target.target.has_heading ? target.target.h_rad : target.direction_rad;
     summary.final_heading_error_rad = std::abs(WrapAngle(h_goal - truth.h));
   } else {

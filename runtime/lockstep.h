@@ -27,8 +27,8 @@ class CycleSink {
 struct ArrivalEvent {
   double t_s = 0.0;
   int index = 0;
-  double distance_m = 0.0;   // d the supervisor saw (estimate)
-  double true_error_m = 0.0; // true distance to the target at that time
+  double distance_m = 0.0;    // d the supervisor saw (estimate)
+  double true_error_m = 0.0;  // true distance to the target at that time
   bool passed = false;
 };
 
@@ -63,7 +63,7 @@ struct RunSummary {
   std::int64_t aborts = 0;
   std::int64_t unconfirmed_targets = 0;
   std::string final_mode;
-  Pose2 final_pose;            // true
+  Pose2 final_pose;  // true
   std::vector<ArrivalEvent> arrival_events;
   std::vector<std::string> rejections;  // messages of rejected commands
 };

@@ -6,7 +6,9 @@
 
 namespace diffctl {
 
-KinematicPlant::KinematicPlant(const Pose2& initial, double dt_s) : dt_s_(dt_s) { SetPose(initial); }
+KinematicPlant::KinematicPlant(const Pose2& initial, double dt_s) : dt_s_(dt_s) {
+  SetPose(initial);
+}
 
 void KinematicPlant::SetPose(const Pose2& pose) {
   pose_ = {pose.x, pose.y, WrapAngle(pose.h)};

@@ -37,7 +37,7 @@ enum class EventType { kVisionBlackout, kBlockWheel, kKidnap, kVisionOutlier, kP
 /// A disturbance at simulated time t.
 struct EventSpec {
   double t_s = 0.0;
-  double duration_s = 0.0;          // vision_blackout, block_wheel, push
+  double duration_s = 0.0;  // vision_blackout, block_wheel, push
   EventType type = EventType::kKidnap;
   int wheel = 0;                    // block_wheel: 0 = left, 1 = right
   Pose2 pose;                       // kidnap: where the robot is put

@@ -27,8 +27,8 @@ class ValidateCommandTest : public ::testing::Test {
       return ::testing::AssertionFailure() << "accepted; expected \"" << text << "\"";
     }
     if (why.view().find(text) == std::string_view::npos) {
-      return ::testing::AssertionFailure() << "message \"" << why.c_str() << "\" lacks \"" << text
-                                           << "\"";
+      return ::testing::AssertionFailure()
+             << "message \"" << why.c_str() << "\" lacks \"" << text << "\"";
     }
     return ::testing::AssertionSuccess() << why.c_str();
   }
@@ -38,7 +38,8 @@ class ValidateCommandTest : public ::testing::Test {
     if (!ValidateCommand(command, params_, &why)) {
       return ::testing::AssertionFailure() << "rejected: " << why.c_str();
     }
-    if (!why.empty()) return ::testing::AssertionFailure() << "message not cleared: " << why.c_str();
+    if (!why.empty())
+      return ::testing::AssertionFailure() << "message not cleared: " << why.c_str();
     return ::testing::AssertionSuccess();
   }
 
@@ -114,7 +115,8 @@ TEST_F(ValidateCommandTest, AcceptsValidCommands) {
   // A closed path repeats its first point at the end: only neighbours must differ.
   EXPECT_TRUE(Accepts(Path({{.x_m = 0}, {.x_m = 1}, {.x_m = 1, .y_m = 1}, {.x_m = 0}}, 0.2)));
   // Path headings and tolerances are not used: not checked.
-  EXPECT_TRUE(Accepts(Path({{.x_m = 0, .h_rad = kNaN, .has_heading = true}, {.x_m = 1, .tolerance_m = -1}}, 0.2)));
+  EXPECT_TRUE(Accepts(
+      Path({{.x_m = 0, .h_rad = kNaN, .has_heading = true}, {.x_m = 1, .tolerance_m = -1}}, 0.2)));
   // Two points 1e-8 m apart are distinct (the threshold is 1e-9 m).
   EXPECT_TRUE(Accepts(Path({{.x_m = 0.0}, {.x_m = 1e-8}}, 0.2)));
 }
@@ -145,12 +147,15 @@ TEST_F(ValidateCommandTest, FollowsTheConfiguredLimits) {
 // --------------------------------------------------------- set_velocity ----
 
 TEST_F(ValidateCommandTest, SetVelocityErrors) {
-  EXPECT_TRUE(Rejects(Velocity(0.9, 0.0), "set_velocity: v = 0.9 m/s is outside [-0.5, 0.5] m/s (limits.v_max)"));
-  EXPECT_TRUE(Rejects(Velocity(-0.51, 0.0), "set_velocity: v = -0.51 m/s is outside [-0.5, 0.5] m/s (limits.v_max)"));
+  EXPECT_TRUE(Rejects(Velocity(0.9, 0.0),
+                      "set_velocity: v = 0.9 m/s is outside [-0.5, 0.5] m/s (limits.v_max)"));
+  EXPECT_TRUE(Rejects(Velocity(-0.51, 0.0),
+                      "set_velocity: v = -0.51 m/s is outside [-0.5, 0.5] m/s (limits.v_max)"));
   EXPECT_TRUE(Rejects(Velocity(kNaN, 0.0), "set_velocity: v is not a finite number (got nan)"));
   EXPECT_TRUE(Rejects(Velocity(kInf, 0.0), "set_velocity: v is not a finite number (got inf)"));
   EXPECT_TRUE(Rejects(Velocity(0.1, kNaN), "set_velocity: angle is not a finite number (got nan)"));
-  EXPECT_TRUE(Rejects(Velocity(0.1, -kInf), "set_velocity: angle is not a finite number (got -inf)"));
+  EXPECT_TRUE(
+      Rejects(Velocity(0.1, -kInf), "set_velocity: angle is not a finite number (got -inf)"));
   Command c = Velocity(0.1, 0.0);
   c.has_w = true;
   c.w_radps = 7.0;
@@ -162,7 +167,8 @@ TEST_F(ValidateCommandTest, SetVelocityErrors) {
 // ------------------------------------------------- set_angular_velocity ----
 
 TEST_F(ValidateCommandTest, SetAngularVelocityErrors) {
-  EXPECT_TRUE(Rejects(Turn(-6.5), "set_angular_velocity: w = -6.5 rad/s is outside [-6, 6] rad/s (limits.w_max)"));
+  EXPECT_TRUE(Rejects(
+      Turn(-6.5), "set_angular_velocity: w = -6.5 rad/s is outside [-6, 6] rad/s (limits.w_max)"));
   EXPECT_TRUE(Rejects(Turn(kNaN), "set_angular_velocity: w is not a finite number (got nan)"));
 }
 
@@ -170,28 +176,44 @@ TEST_F(ValidateCommandTest, SetAngularVelocityErrors) {
 
 TEST_F(ValidateCommandTest, SetPointErrors) {
   EXPECT_TRUE(Rejects(Point({.x_m = kNaN}), "set_point: x is not a finite number (got nan)"));
-  EXPECT_TRUE(Rejects(Point({.x_m = 0, .y_m = kInf}), "set_point: y is not a finite number (got inf)"));
-  EXPECT_TRUE(Rejects(Point({.x_m = 3.0}), "set_point: x = 3 m is outside the field [-2.5, 2.5] m (field.x_min..field.x_max)"));
-  EXPECT_TRUE(Rejects(Point({.x_m = 0, .y_m = -2.25}), "set_point: y = -2.25 m is outside the field [-2, 2] m (field.y_min..field.y_max)"));
-  EXPECT_TRUE(Rejects(Point({.x_m = 0, .y_m = 0, .h_rad = kNaN, .has_heading = true}), "set_point: h is not a finite number (got nan)"));
-  EXPECT_TRUE(Rejects(Point({.tolerance_m = -0.01}), "set_point: tolerance = -0.01 m is outside [0, 1] m (0 = supervisor.arrival_tolerance)"));
-  EXPECT_TRUE(Rejects(Point({.tolerance_m = 1.5}), "set_point: tolerance = 1.5 m is outside [0, 1] m"));
-  EXPECT_TRUE(Rejects(Point({.tolerance_m = kNaN}), "set_point: tolerance is not a finite number (got nan)"));
+  EXPECT_TRUE(
+      Rejects(Point({.x_m = 0, .y_m = kInf}), "set_point: y is not a finite number (got inf)"));
+  EXPECT_TRUE(
+      Rejects(Point({.x_m = 3.0}),
+              "set_point: x = 3 m is outside the field [-2.5, 2.5] m (field.x_min..field.x_max)"));
+  EXPECT_TRUE(
+      Rejects(Point({.x_m = 0, .y_m = -2.25}),
+              "set_point: y = -2.25 m is outside the field [-2, 2] m (field.y_min..field.y_max)"));
+  EXPECT_TRUE(Rejects(Point({.x_m = 0, .y_m = 0, .h_rad = kNaN, .has_heading = true}),
+                      "set_point: h is not a finite number (got nan)"));
+  EXPECT_TRUE(Rejects(
+      Point({.tolerance_m = -0.01}),
+      "set_point: tolerance = -0.01 m is outside [0, 1] m (0 = supervisor.arrival_tolerance)"));
+  EXPECT_TRUE(
+      Rejects(Point({.tolerance_m = 1.5}), "set_point: tolerance = 1.5 m is outside [0, 1] m"));
+  EXPECT_TRUE(Rejects(Point({.tolerance_m = kNaN}),
+                      "set_point: tolerance is not a finite number (got nan)"));
 }
 
 // ------------------------------------------------------- set_trajectory ----
 
 TEST_F(ValidateCommandTest, SetTrajectoryErrors) {
   EXPECT_TRUE(Rejects(Trajectory({}), "set_trajectory: needs at least one point"));
-  EXPECT_TRUE(Rejects(Trajectory(Line(1001)), "set_trajectory: 1001 points exceed planner.max_trajectory_points = 1000"));
+  EXPECT_TRUE(Rejects(Trajectory(Line(1001)),
+                      "set_trajectory: 1001 points exceed planner.max_trajectory_points = 1000"));
   std::vector<Waypoint> points = {{.x_m = 0}, {.x_m = 1}, {.x_m = 1, .y_m = 3}};
-  EXPECT_TRUE(Rejects(Trajectory(points), "set_trajectory: points[2].y = 3 m is outside the field [-2, 2] m (field.y_min..field.y_max)"));
+  EXPECT_TRUE(Rejects(Trajectory(points),
+                      "set_trajectory: points[2].y = 3 m is outside the field [-2, 2] m "
+                      "(field.y_min..field.y_max)"));
   points = {{.x_m = 0}, {.x_m = -kInf}};
-  EXPECT_TRUE(Rejects(Trajectory(points), "set_trajectory: points[1].x is not a finite number (got -inf)"));
+  EXPECT_TRUE(
+      Rejects(Trajectory(points), "set_trajectory: points[1].x is not a finite number (got -inf)"));
   points = {{.x_m = 0, .h_rad = kNaN, .has_heading = true}};
-  EXPECT_TRUE(Rejects(Trajectory(points), "set_trajectory: points[0].h is not a finite number (got nan)"));
+  EXPECT_TRUE(
+      Rejects(Trajectory(points), "set_trajectory: points[0].h is not a finite number (got nan)"));
   points = {{.x_m = 0}, {.x_m = 0.5}, {.x_m = 1}, {.x_m = 1.5, .tolerance_m = 2}};
-  EXPECT_TRUE(Rejects(Trajectory(points), "set_trajectory: points[3].tolerance = 2 m is outside [0, 1] m"));
+  EXPECT_TRUE(
+      Rejects(Trajectory(points), "set_trajectory: points[3].tolerance = 2 m is outside [0, 1] m"));
 }
 
 // ---------------------------------------------------------- follow_path ----
@@ -199,17 +221,24 @@ TEST_F(ValidateCommandTest, SetTrajectoryErrors) {
 TEST_F(ValidateCommandTest, FollowPathErrors) {
   EXPECT_TRUE(Rejects(Path({}, 0.2), "follow_path: needs at least 2 points (got 0)"));
   EXPECT_TRUE(Rejects(Path(Line(1), 0.2), "follow_path: needs at least 2 points (got 1)"));
-  EXPECT_TRUE(Rejects(Path(Line(25000), 0.2), "follow_path: 25000 points exceed planner.max_path_points = 20000"));
-  EXPECT_TRUE(Rejects(Path(Line(3), 0.0), "follow_path: v = 0 m/s is outside (0, 0.5] m/s (limits.v_max)"));
-  EXPECT_TRUE(Rejects(Path(Line(3), -0.2), "follow_path: v = -0.2 m/s is outside (0, 0.5] m/s (limits.v_max)"));
-  EXPECT_TRUE(Rejects(Path(Line(3), 0.6), "follow_path: v = 0.6 m/s is outside (0, 0.5] m/s (limits.v_max)"));
+  EXPECT_TRUE(Rejects(Path(Line(25000), 0.2),
+                      "follow_path: 25000 points exceed planner.max_path_points = 20000"));
+  EXPECT_TRUE(
+      Rejects(Path(Line(3), 0.0), "follow_path: v = 0 m/s is outside (0, 0.5] m/s (limits.v_max)"));
+  EXPECT_TRUE(Rejects(Path(Line(3), -0.2),
+                      "follow_path: v = -0.2 m/s is outside (0, 0.5] m/s (limits.v_max)"));
+  EXPECT_TRUE(Rejects(Path(Line(3), 0.6),
+                      "follow_path: v = 0.6 m/s is outside (0, 0.5] m/s (limits.v_max)"));
   EXPECT_TRUE(Rejects(Path(Line(3), kNaN), "follow_path: v is not a finite number (got nan)"));
   std::vector<Waypoint> points = Line(4);
   points[3].x_m = 2.6;
-  EXPECT_TRUE(Rejects(Path(points, 0.2), "follow_path: points[3].x = 2.6 m is outside the field [-2.5, 2.5] m (field.x_min..field.x_max)"));
+  EXPECT_TRUE(Rejects(Path(points, 0.2),
+                      "follow_path: points[3].x = 2.6 m is outside the field [-2.5, 2.5] m "
+                      "(field.x_min..field.x_max)"));
   points = Line(4);
   points[1].y_m = kNaN;
-  EXPECT_TRUE(Rejects(Path(points, 0.2), "follow_path: points[1].y is not a finite number (got nan)"));
+  EXPECT_TRUE(
+      Rejects(Path(points, 0.2), "follow_path: points[1].y is not a finite number (got nan)"));
   points = Line(8);
   points[5] = points[4];
   EXPECT_TRUE(Rejects(Path(points, 0.2), "follow_path: points 4 and 5 coincide"));
@@ -230,11 +259,23 @@ TEST_F(ValidateCommandTest, NeverAllocates) {
   with_w.has_w = true;
   with_w.w_radps = 9.0;
   Command halt;
-  const std::vector<Command> commands = {
-      Velocity(0.3, 0.0), Velocity(0.9, 0.0), Velocity(kNaN, 0.0), with_w, Turn(1.0), Turn(9.0),
-      Point({.x_m = 1}), Point({.x_m = kNaN}), Point({.x_m = 1, .tolerance_m = 3}),
-      Trajectory(outside), Trajectory(line), Trajectory({}), Path(line, 0.3), Path(coincide, 0.3),
-      Path(outside, 0.3), Path(line, 0.0), halt};
+  const std::vector<Command> commands = {Velocity(0.3, 0.0),
+                                         Velocity(0.9, 0.0),
+                                         Velocity(kNaN, 0.0),
+                                         with_w,
+                                         Turn(1.0),
+                                         Turn(9.0),
+                                         Point({.x_m = 1}),
+                                         Point({.x_m = kNaN}),
+                                         Point({.x_m = 1, .tolerance_m = 3}),
+                                         Trajectory(outside),
+                                         Trajectory(line),
+                                         Trajectory({}),
+                                         Path(line, 0.3),
+                                         Path(coincide, 0.3),
+                                         Path(outside, 0.3),
+                                         Path(line, 0.0),
+                                         halt};
   Message why;
   int accepted = 0;
   int allocations = 0;

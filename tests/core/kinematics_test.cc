@@ -24,8 +24,8 @@ constexpr DriveGeometry kChapterGeometry{0.025, 0.07};  // R = 25 mm, L = 70 mm 
 
 TEST(KinematicsTest, ForwardKinematicsHandComputed) {
   // MATH.md §1: v = R(ω_R + ω_L)/2, ω = R(ω_R − ω_L)/L.
-  // ω_L = 10, ω_R = 20 rad/s: v = 0.025·30/2 = 0.375 m/s, ω = 0.025·10/0.07 = 3.571428571428571 rad/s.
-  // Tolerance: a few roundings of O(1) values, 4 ulp.
+  // ω_L = 10, ω_R = 20 rad/s: v = 0.025·30/2 = 0.375 m/s, ω = 0.025·10/0.07 = 3.571428571428571
+  // rad/s. Tolerance: a few roundings of O(1) values, 4 ulp.
   const Twist2 t = BodyTwistFromWheels(kChapterGeometry, {.left = 10.0, .right = 20.0});
   EXPECT_TRUE(Near(t.v, 0.375, {.rel = 4 * kEps}));
   EXPECT_TRUE(Near(t.w, 0.25 / 0.07, {.rel = 4 * kEps}));
@@ -51,11 +51,11 @@ TEST(KinematicsTest, InverseKinematicsHandComputed) {
 
 TEST(KinematicsTest, ForwardInverseRoundTripsOnRandomInputs) {
   std::mt19937_64 rng(0x5eed'0001);
-  std::uniform_real_distribution<double> radius(0.01, 0.1);   // [m]
-  std::uniform_real_distribution<double> track(0.05, 0.5);    // [m]
-  std::uniform_real_distribution<double> rate(-50.0, 50.0);   // [rad/s]
-  std::uniform_real_distribution<double> speed(-1.0, 1.0);    // [m/s]
-  std::uniform_real_distribution<double> turn(-10.0, 10.0);   // [rad/s]
+  std::uniform_real_distribution<double> radius(0.01, 0.1);  // [m]
+  std::uniform_real_distribution<double> track(0.05, 0.5);   // [m]
+  std::uniform_real_distribution<double> rate(-50.0, 50.0);  // [rad/s]
+  std::uniform_real_distribution<double> speed(-1.0, 1.0);   // [m/s]
+  std::uniform_real_distribution<double> turn(-10.0, 10.0);  // [rad/s]
   for (int i = 0; i < 10000; ++i) {
     const DriveGeometry g{radius(rng), track(rng)};
     // wheels → twist → wheels. Each result is ~6 roundings of values ≤ 50 rad/s

@@ -147,7 +147,8 @@ TEST(PlannerTest, TrajectoryLegsAreAnchoredAtThePreviousTarget) {
     const double d2 = std::abs(r.pose.x - 1.0);
     const double d3 = std::abs(r.pose.y - 1.0);
     worst = std::max(worst, std::min({d1, d2, d3}));
-    if (indices.empty() || indices.back() != planner.target().index) indices.push_back(planner.target().index);
+    if (indices.empty() || indices.back() != planner.target().index)
+      indices.push_back(planner.target().index);
   });
   EXPECT_LT(worst, 1e-12);
   EXPECT_EQ(indices, (std::vector<int>{0, 1, 2}));
@@ -392,7 +393,8 @@ TEST(PlannerTest, FollowPathSlowsForCurvature) {
   ASSERT_TRUE(planner.Accept(c, {0.0, 0.0, 0.0}, 0.0));
   const double v_limit = std::min(5.0 * 0.05, (0.025 * 20.0 / 1.2) / (1.0 + 0.07 / (2.0 * 0.05)));
   double peak = 0.0;
-  RunIdeal(&planner, 0.0, 10.0, 0.01, [&](double, const Reference& r) { peak = std::max(peak, r.twist.v); });
+  RunIdeal(&planner, 0.0, 10.0, 0.01,
+           [&](double, const Reference& r) { peak = std::max(peak, r.twist.v); });
   EXPECT_LE(peak, v_limit * 1.01);  // 1 %: tick averages of a sampled limit
   EXPECT_GT(peak, v_limit * 0.9);
 }

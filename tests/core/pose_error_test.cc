@@ -92,8 +92,8 @@ TEST(PoseErrorTest, InvariantUnderACommonRigidTransform) {
     const Pose2 reference{pos(rng), pos(rng), head(rng)};
     const double tx = pos(rng), ty = pos(rng), phi = angle(rng);
     const PoseError e = ComputePoseError(robot, reference);
-    const PoseError moved = ComputePoseError(Transform(robot, tx, ty, phi),
-                                             Transform(reference, tx, ty, phi));
+    const PoseError moved =
+        ComputePoseError(Transform(robot, tx, ty, phi), Transform(reference, tx, ty, phi));
     // Positions up to ~12 m after the transform; each path is ~10 roundings
     // of such values: 10·ulp(16) ≈ 3.6e-14; 1e-12 m is a margin of ~30.
     ASSERT_TRUE(Near(moved.x, e.x, {.abs = 1e-12})) << "case " << i;
@@ -121,8 +121,8 @@ TEST(TrackingLyapunovTest, ZeroAtZeroErrorAndPositiveElsewhere) {
 TEST(TrackingLyapunovTest, HandComputedValues) {
   // e = (0.03, 0.04, π/2), K_y = 36: ½(0.0009 + 0.0016) + (1 − 0)/36
   //   = 0.00125 + 0.02777… = 0.029027777…; cos(π/2) ≈ 6e-17 shifts it by ~2e-18.
-  EXPECT_TRUE(Near(TrackingLyapunov({0.03, 0.04, kPi / 2}, 36.0), 0.00125 + 1.0 / 36.0,
-                   {.rel = 4 * kEps}));
+  EXPECT_TRUE(
+      Near(TrackingLyapunov({0.03, 0.04, kPi / 2}, 36.0), 0.00125 + 1.0 / 36.0, {.rel = 4 * kEps}));
   // The region-of-attraction bound 2/K_y (MATH.md §2) is V at h_e = ±π with no
   // position error: (1 − cos π)/K_y = 2/K_y (cos kPi = −1 exactly in doubles).
   EXPECT_TRUE(Near(TrackingLyapunov({0, 0, -kPi}, 36.0), 2.0 / 36.0, {.rel = 2 * kEps}));

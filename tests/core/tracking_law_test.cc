@@ -27,9 +27,10 @@ using test::kEps;
 using test::Near;
 using Complex = std::complex<double>;
 
-constexpr TrackingGains kCaseA{.kx = 1.0, .ky = 36.0, .kh = 2.4};   // MATH.md §2, critical at 0.2 m/s
+constexpr TrackingGains kCaseA{
+    .kx = 1.0, .ky = 36.0, .kh = 2.4};  // MATH.md §2, critical at 0.2 m/s
 constexpr TrackingGains kCaseB{.kx = 0.1, .ky = 120.0, .kh = 2.4};  // MATH.md §2, underdamped
-constexpr double kVr = 0.2;                                          // [m/s] worked examples
+constexpr double kVr = 0.2;                                         // [m/s] worked examples
 
 // "%.5e" text for RecordProperty (measured values land in the XML report).
 std::string Sci(double value) {
@@ -179,7 +180,7 @@ Eigen::Vector3d IntegrateLinear(const Eigen::Matrix3d& a, Eigen::Vector3d e, dou
 //   h_e = ẏ_e / v_r (differentiated by hand below).
 Eigen::Vector3d ClosedFormLinear(const TrackingGains& g, double vr, const PoseError& e0, double t) {
   const double sigma = g.kh / 2.0;
-  const double b = vr * e0.h + sigma * e0.y;  // ẏ(0) + σy₀
+  const double b = vr * e0.h + sigma * e0.y;           // ẏ(0) + σy₀
   const double disc = g.ky * vr * vr - sigma * sigma;  // ω_d²
   const double decay = std::exp(-sigma * t);
   double y = 0.0, ydot = 0.0;
@@ -339,9 +340,9 @@ TEST(WorkedExampleTest, LyapunovIsNonIncreasingInsideTheRegionOfAttraction) {
     Twist2 reference;
   };
   const std::vector<Case> cases = {
-      {{0.01, 0.01, 0.0}, {0.2, 0.0}},  {{-0.05, 0.03, 0.8}, {0.2, 0.0}},
-      {{0.0, -0.1, -1.2}, {0.2, 0.0}},  {{0.1, 0.1, 2.0}, {0.2, 0.0}},
-      {{0.05, -0.05, 1.0}, {-0.2, 0.0}}, {{0.02, 0.08, -0.5}, {0.25, 0.8}},
+      {{0.01, 0.01, 0.0}, {0.2, 0.0}},    {{-0.05, 0.03, 0.8}, {0.2, 0.0}},
+      {{0.0, -0.1, -1.2}, {0.2, 0.0}},    {{0.1, 0.1, 2.0}, {0.2, 0.0}},
+      {{0.05, -0.05, 1.0}, {-0.2, 0.0}},  {{0.02, 0.08, -0.5}, {0.25, 0.8}},
       {{-0.08, 0.0, 1.5}, {-0.15, -0.5}},
   };
   for (const Case& c : cases) {
@@ -385,7 +386,8 @@ std::vector<Complex> Eigenvalues(const Eigen::Matrix3d& a) {
       return std::abs(p - w) < std::abs(q - w);
     });
     if (best == got.end() || std::abs(*best - w) > tol) {
-      return ::testing::AssertionFailure() << "root " << w << " not among the eigenvalues (tol " << tol << ")";
+      return ::testing::AssertionFailure()
+             << "root " << w << " not among the eigenvalues (tol " << tol << ")";
     }
     got.erase(best);
   }
@@ -401,12 +403,14 @@ TEST(EigenvalueTest, StraightLineEigenvaluesAreMinusKxAndTheQuadraticsRoots) {
     double vr;
   };
   const std::vector<Case> cases = {
-      {kCaseA, 0.2},   {kCaseA, -0.2},  // critical, forwards and reversing
-      {kCaseB, 0.2},   {kCaseB, -0.2},  // underdamped
-      {{0.1, 20.0, 2.4}, 0.2},          // chapter gains, ζ = 1.34: overdamped
-      {{0.1, 90.0, 2.4}, 0.2},          // ζ = 0.63
-      {{2.0, 36.0, 12.0}, 1.0},         // R0-like (MATH.md §10 P9): ω_n = 6, ζ = 1
-      {{1.0, 36.0, 2.4}, 0.05},         // slow reference: ζ = 4, overdamped
+      {kCaseA, 0.2},
+      {kCaseA, -0.2},  // critical, forwards and reversing
+      {kCaseB, 0.2},
+      {kCaseB, -0.2},            // underdamped
+      {{0.1, 20.0, 2.4}, 0.2},   // chapter gains, ζ = 1.34: overdamped
+      {{0.1, 90.0, 2.4}, 0.2},   // ζ = 0.63
+      {{2.0, 36.0, 12.0}, 1.0},  // R0-like (MATH.md §10 P9): ω_n = 6, ζ = 1
+      {{1.0, 36.0, 2.4}, 0.05},  // slow reference: ζ = 4, overdamped
   };
   for (const Case& c : cases) {
     const TrackingGains& g = c.gains;
@@ -416,8 +420,8 @@ TEST(EigenvalueTest, StraightLineEigenvaluesAreMinusKxAndTheQuadraticsRoots) {
     // root, as at critical damping, moves by √(eps·‖A‖) ≈ 1e-7: allow 1e-6 there.
     const bool repeated = std::abs(disc) < 1e-6;
     const std::vector<Complex> got = Eigenvalues(StraightLineMatrix(g, c.vr));
-    EXPECT_TRUE(SameRoots(got, want, repeated ? 1e-6 : 1e-10)) << "K = (" << g.kx << ", " << g.ky
-                                                                << ", " << g.kh << "), v_r = " << c.vr;
+    EXPECT_TRUE(SameRoots(got, want, repeated ? 1e-6 : 1e-10))
+        << "K = (" << g.kx << ", " << g.ky << ", " << g.kh << "), v_r = " << c.vr;
     // Stable, also reversing: s² + K_h s + K_y v_r² has positive coefficients
     // for either sign of v_r.
     for (const Complex& l : got) EXPECT_LT(l.real(), 0.0);
@@ -446,7 +450,8 @@ TEST(EigenvalueTest, CircleMatrixMatchesItsCharacteristicPolynomial) {
         // ω_r = 0): 1e-6 relative to the coefficient's scale covers both.
         const double scale = 1.0 + c2 + c1 + c0;
         EXPECT_TRUE(Near((l[0] + l[1] + l[2]).real(), -c2, {.abs = 1e-6 * scale}));
-        EXPECT_TRUE(Near((l[0] * l[1] + l[0] * l[2] + l[1] * l[2]).real(), c1, {.abs = 1e-6 * scale}));
+        EXPECT_TRUE(
+            Near((l[0] * l[1] + l[0] * l[2] + l[1] * l[2]).real(), c1, {.abs = 1e-6 * scale}));
         EXPECT_TRUE(Near((l[0] * l[1] * l[2]).real(), -c0, {.abs = 1e-6 * scale}));
         for (const Complex& s : l) {
           const Complex p = (s + g.kx) * (s * s + g.kh * s + g.ky * vr * vr) + wr * wr * (s + g.kh);
@@ -482,7 +487,9 @@ TEST(EigenvalueTest, CircleMatrixIsTheJacobianOfTheClosedLoopErrorDynamics) {
         jacobian.col(j) = (f(g, r, step) - f(g, r, -step)) / (2 * delta);
       }
       const Eigen::Matrix3d expected = CircleMatrix(g, r.v, r.w);
-      EXPECT_LT((jacobian - expected).cwiseAbs().maxCoeff(), 1e-7) << "J =\n" << jacobian << "\nA =\n" << expected;
+      EXPECT_LT((jacobian - expected).cwiseAbs().maxCoeff(), 1e-7) << "J =\n"
+                                                                   << jacobian << "\nA =\n"
+                                                                   << expected;
     }
   }
 }
@@ -500,7 +507,8 @@ double FastestWheel(const Twist2& t, const DriveGeometry& g) {
 }
 
 TEST(LimitTwistTest, NoChangeInsideTheLimits) {
-  for (const WheelSaturation mode : {WheelSaturation::kKeepTurnRate, WheelSaturation::kKeepCurvature}) {
+  for (const WheelSaturation mode :
+       {WheelSaturation::kKeepTurnRate, WheelSaturation::kKeepCurvature}) {
     LimitsParams limits;
     limits.saturation = mode;
     // 0.2 + 0.035·3 = 0.305 m/s ≤ 0.5: nothing to do. Output is the input, bit for bit.
@@ -537,7 +545,8 @@ TEST(LimitTwistTest, KeepTurnRateClampsAndKeepsOmega) {
   EXPECT_TRUE(Near(out.twist.v, 0.325, {.abs = 1e-15}));  // two roundings of O(0.5)
   EXPECT_FALSE(out.clamped);
   EXPECT_TRUE(out.wheel_saturated);
-  EXPECT_TRUE(Near(FastestWheel(out.twist, kGeometry), 20.0, {.abs = 1e-12}));  // right wheel at the limit
+  EXPECT_TRUE(
+      Near(FastestWheel(out.twist, kGeometry), 20.0, {.abs = 1e-12}));  // right wheel at the limit
   // Reversing and turning right: signs kept, (−0.4, −5) → (−0.325, −5).
   out = LimitTwist(limits, kGeometry, {-0.4, -5.0});
   EXPECT_EQ(out.twist.w, -5.0);
@@ -623,7 +632,8 @@ TEST(LimitTwistTest, RandomCommandsRespectEveryLimitAndKeepSigns) {
   std::mt19937_64 rng(0x5eed'0202);
   std::uniform_real_distribution<double> speed(-2.0, 2.0), turn(-60.0, 60.0);
   std::uniform_real_distribution<double> radius(0.01, 0.1), track(0.05, 0.5), wheel(5.0, 50.0);
-  for (const WheelSaturation mode : {WheelSaturation::kKeepTurnRate, WheelSaturation::kKeepCurvature}) {
+  for (const WheelSaturation mode :
+       {WheelSaturation::kKeepTurnRate, WheelSaturation::kKeepCurvature}) {
     for (int setup = 0; setup < 40; ++setup) {
       LimitsParams limits;
       limits.saturation = mode;
@@ -646,7 +656,8 @@ TEST(LimitTwistTest, RandomCommandsRespectEveryLimitAndKeepSigns) {
         ASSERT_LE(std::abs(t.w), limits.w_max_radps * (1 + 1e-12));
         ASSERT_LE(FastestWheel(t, g), limits.wheel_speed_max_radps * (1 + 1e-12));
         // Signs preserved (zero allowed), exactly; magnitudes never grow.
-        ASSERT_GE(t.v * cmd.v, 0.0) << "setup " << setup << " cmd (" << cmd.v << ", " << cmd.w << ")";
+        ASSERT_GE(t.v * cmd.v, 0.0)
+            << "setup " << setup << " cmd (" << cmd.v << ", " << cmd.w << ")";
         ASSERT_GE(t.w * cmd.w, 0.0);
         ASSERT_LE(std::abs(t.v), std::abs(cmd.v));
         ASSERT_LE(std::abs(t.w), std::abs(cmd.w));

@@ -18,7 +18,8 @@ Scenario MakeScenario(double duration_s) {
   return s;
 }
 
-void AddPoints(Scenario* s, CommandType type, std::vector<Waypoint> points, double t_s, double v = 0.0) {
+void AddPoints(Scenario* s, CommandType type, std::vector<Waypoint> points, double t_s,
+               double v = 0.0) {
   auto storage = std::make_shared<const std::vector<Waypoint>>(std::move(points));
   TimedCommand c;
   c.t_s = t_s;
@@ -45,7 +46,8 @@ TEST(LockstepTest, SetPointArrivesAndHolds) {
 TEST(LockstepTest, SquareTrajectory) {
   Scenario s = MakeScenario(60.0);
   AddPoints(&s, CommandType::kSetTrajectory,
-            {{1, 0, 0, false, 0}, {1, 1, 0, false, 0}, {0, 1, 0, false, 0}, {0, 0, 0, true, 0}}, 0.0);
+            {{1, 0, 0, false, 0}, {1, 1, 0, false, 0}, {0, 1, 0, false, 0}, {0, 0, 0, true, 0}},
+            0.0);
   const RunSummary r = RunLockstep(s, nullptr);
   EXPECT_EQ(r.final_mode, "hold");
   EXPECT_EQ(r.arrivals, 4);

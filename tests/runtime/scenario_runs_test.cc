@@ -30,10 +30,10 @@ RunSummary RunFile(const std::string& file, CycleSink* sink = nullptr) {
 }
 
 TEST(ScenarioRuns, EveryDemoRunsCleanly) {
-  for (const char* file : {"scenarios/demo/figure_eight.yaml", "scenarios/demo/straight_offset.yaml",
-                           "scenarios/demo/square_trajectory.yaml",
-                           "scenarios/demo/velocity_sequence.yaml",
-                           "scenarios/demo/set_point_chapter.yaml"}) {
+  for (const char* file :
+       {"scenarios/demo/figure_eight.yaml", "scenarios/demo/straight_offset.yaml",
+        "scenarios/demo/square_trajectory.yaml", "scenarios/demo/velocity_sequence.yaml",
+        "scenarios/demo/set_point_chapter.yaml"}) {
     const Scenario s = LoadScenarioFile(kRoot + "/" + file);
     EXPECT_TRUE(s.warnings.empty()) << file;
     const RunSummary r = RunLockstep(s, nullptr);
@@ -85,7 +85,8 @@ TEST(ScenarioRuns, FigureEightEndsAtItsStartWithinThePolylineSag) {
     const double t = 2.0 * kPi * i / 100000;
     const double xp = a * std::cos(t), yp = a * std::cos(2 * t);
     const double xpp = -a * std::sin(t), ypp = -2 * a * std::sin(2 * t);
-    kappa_max = std::max(kappa_max, std::abs(xp * ypp - yp * xpp) / std::pow(xp * xp + yp * yp, 1.5));
+    kappa_max =
+        std::max(kappa_max, std::abs(xp * ypp - yp * xpp) / std::pow(xp * xp + yp * yp, 1.5));
   }
   const RunSummary r = RunFile("scenarios/demo/figure_eight.yaml");
   EXPECT_EQ(r.final_mode, "hold");
