@@ -11,19 +11,14 @@
 
 #include "core/spline.h"
 #include "tests/core/alloc_guard.h"
+#include "tests/core/test_paths.h"
 #include "tests/core/test_util.h"
 
 namespace diffctl {
 namespace {
 
 using test::Near;
-
-Waypoint P(double x, double y) {
-  Waypoint w;
-  w.x_m = x;
-  w.y_m = y;
-  return w;
-}
+using test::P;
 
 // Limits where only v and A bind (the others far above anything reached).
 PathSpeedLimits Loose(double v, double a) {
@@ -33,14 +28,6 @@ PathSpeedLimits Loose(double v, double a) {
           .angular_accel_max_radps2 = 1e9,
           .wheel_speed_max_mps = 1e9,
           .track_width_m = 0.1};
-}
-
-std::vector<Waypoint> Circle(int n, double r) {
-  std::vector<Waypoint> pts;
-  for (int i = 0; i < n; ++i)
-    pts.push_back(P(r * std::cos(kTwoPi * i / n), r * std::sin(kTwoPi * i / n)));
-  pts.push_back(pts.front());
-  return pts;
 }
 
 std::vector<Waypoint> RandomPath(int n, unsigned seed) {
@@ -89,7 +76,7 @@ TEST(PathSpeedProfileTest, SlowsOnATightCircleToTheTurnRateLimit) {
   // r = 0.1 m circle, 63 points ≈ 1 cm apart; ω_max = 1 rad/s ⇒ v = ω_max/κ = 0.1 m/s
   // (below the cruise 0.5 m/s). The spline's κ is 10 1/m within ~h²/12 ≈ 1e-3 relative.
   PathSpline path(100);
-  ASSERT_TRUE(path.Fit(Circle(63, 0.1)));
+  ASSERT_TRUE(path.Fit(test::Circle(63, 0.1, /*close=*/true)));
   PathSpeedLimits limits = Loose(0.5, 1.0);
   limits.w_max_radps = 1.0;
   PathSpeedProfile profile(1000);

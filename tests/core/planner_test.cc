@@ -9,6 +9,7 @@
 
 #include "core/pose_error.h"
 #include "tests/core/alloc_guard.h"
+#include "tests/core/test_paths.h"
 #include "tests/core/test_util.h"
 
 namespace diffctl {
@@ -335,22 +336,13 @@ TEST(PlannerTest, ChapterTurnPhaseHoldsSpeedAtZero) {
   EXPECT_TRUE(test::AngleNear(planner.reference().pose.h, kPi, {.abs = 1e-12}));
 }
 
-std::vector<Waypoint> Circle(int n, double radius) {
-  std::vector<Waypoint> pts;
-  for (int i = 0; i <= n; ++i) {
-    const double a = 2.0 * kPi * i / n;
-    pts.push_back({radius * std::sin(a), radius * (1.0 - std::cos(a)), 0.0, false, 0.0});
-  }
-  return pts;
-}
-
 TEST(PlannerTest, FollowPathOfTenThousandPointsWithoutAllocating) {
   Params p = TestParams(0.01);
   p.planner.max_path_points = 12000;
   Planner planner(p);
   // A circle of radius 1 m through 10 000 points, starting at the origin
   // heading +x (the robot's pose): one lap at 0.3 m/s.
-  const std::vector<Waypoint> pts = Circle(10000, 1.0);
+  const std::vector<Waypoint> pts = test::CircleFromOrigin(10000, 1.0);
   Command c;
   c.type = CommandType::kFollowPath;
   c.v_mps = 0.3;
@@ -385,7 +377,7 @@ TEST(PlannerTest, FollowPathSlowsForCurvature) {
   // A circle of radius 0.05 m: at 0.3 m/s, ω = 6 rad/s > Ω = 5 rad/s, and the
   // outer wheel would turn at v(1 + κL/2)/R = 0.3·1.7/0.025 > 20/1.2 rad/s,
   // so the ghost slows to v ≤ min(Ω r, (Rω_w,max/1.2)/(1 + L/2r)).
-  const std::vector<Waypoint> pts = Circle(200, 0.05);
+  const std::vector<Waypoint> pts = test::CircleFromOrigin(200, 0.05);
   Command c;
   c.type = CommandType::kFollowPath;
   c.v_mps = 0.3;

@@ -10,19 +10,14 @@
 
 #include "core/types.h"
 #include "tests/core/alloc_guard.h"
+#include "tests/core/test_paths.h"
 #include "tests/core/test_util.h"
 
 namespace diffctl {
 namespace {
 
 using test::Near;
-
-Waypoint P(double x, double y) {
-  Waypoint w;
-  w.x_m = x;
-  w.y_m = y;
-  return w;
-}
+using test::P;
 
 TEST(PolylineTrackerTest, StraightLineLeftIsPositive) {
   PolylineTracker tracker(4);

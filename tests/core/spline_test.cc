@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "tests/core/alloc_guard.h"
+#include "tests/core/test_paths.h"
 #include "tests/core/test_util.h"
 
 namespace diffctl {
@@ -18,24 +19,8 @@ namespace {
 
 using test::AngleNear;
 using test::Near;
-
-Waypoint P(double x, double y) {
-  Waypoint w;
-  w.x_m = x;
-  w.y_m = y;
-  return w;
-}
-
-// n points on the circle of radius r (CCW from angle 0); `close` repeats the first.
-std::vector<Waypoint> Circle(int n, double r, bool close) {
-  std::vector<Waypoint> pts;
-  for (int i = 0; i < n; ++i) {
-    const double a = kTwoPi * i / n;
-    pts.push_back(P(r * std::cos(a), r * std::sin(a)));
-  }
-  if (close) pts.push_back(pts.front());
-  return pts;
-}
+using test::Circle;
+using test::P;
 
 // The figure-eight c(t) = (sin t, sin t cos t), t in [0, 2π): ~2 m × 1 m, crossing at 0.
 struct FigureEight {

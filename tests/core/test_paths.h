@@ -1,0 +1,41 @@
+// Point lists for tests of paths (spline, speed profile, polyline, planner).
+#pragma once
+
+#include <cmath>
+#include <vector>
+
+#include "core/commands.h"
+#include "core/types.h"
+
+namespace diffctl::test {
+
+/// A waypoint with only a position.
+inline Waypoint P(double x, double y) {
+  Waypoint w;
+  w.x_m = x;
+  w.y_m = y;
+  return w;
+}
+
+/// n points on the circle of radius r about (cx, cy), CCW from the angle
+/// `start_rad`; `close` repeats the first point at the end (a closed path).
+inline std::vector<Waypoint> Circle(int n, double r, bool close, double cx = 0.0, double cy = 0.0,
+                                    double start_rad = 0.0) {
+  std::vector<Waypoint> pts;
+  for (int i = 0; i < n; ++i) {
+    const double a = start_rad + kTwoPi * i / n;
+    pts.push_back(P(cx + r * std::cos(a), cy + r * std::sin(a)));
+  }
+  if (close) pts.push_back(pts.front());
+  return pts;
+}
+
+/// The closed circle through the origin, heading +x there (centre (0, r)):
+/// where a robot at the identity pose can start following it at once.
+inline std::vector<Waypoint> CircleFromOrigin(int n, double r) {
+  std::vector<Waypoint> pts = Circle(n, r, /*close=*/true, 0.0, r, -kPi / 2);
+  pts.front() = pts.back() = P(0.0, 0.0);  // exactly at the origin
+  return pts;
+}
+
+}  // namespace diffctl::test
