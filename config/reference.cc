@@ -84,9 +84,10 @@ given), and `controller.period × runtime.physics_rate` and
 1e-6): the lockstep simulator steps the plant on an integer grid.
 
 **Not in effect yet.** Keys whose *in effect* column says "not yet" are
-read and validated but do nothing in this version; setting one explicitly
-gives a warning such as `controller.kv = 3 has no effect yet (MRAC arrives
-with issue 4)`. A few values are refused outright until the feature exists:
+read and validated but do nothing in this version; setting one to a value
+other than its default gives a warning such as `controller.kv = 3 has no
+effect yet (MRAC arrives with issue 4)` (restating a default, as
+`profiles/rac.yaml` does, is quiet). A few values are refused outright until the feature exists:
 `controller.law: pure_pursuit` (issue 9), `controller.gains: bandwidth`
 (issue 5), `plant.model: dynamic` and `plant.mass_scale` or
 `plant.inertia_scale` other than 1 (issue 4), `plant.wheel_radius_scale`
