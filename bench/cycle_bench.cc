@@ -7,6 +7,7 @@
 
 #include "core/control_cycle.h"
 #include "core/kinematics.h"
+#include "core/odometry.h"
 #include "core/planner.h"
 
 namespace diffctl {
@@ -59,28 +60,45 @@ void BM_Planner(benchmark::State& state) {
 }
 BENCHMARK(BM_Planner)->Arg(0)->Arg(1);
 
-// ControlCycle::Step: planner, pose error, law, limits, virtual-point events
-// and the record; the plant is an ideal unicycle (not timed apart). Arg as above.
+// ControlCycle::Step: encoder processing, EKF predict (and a camera fix every
+// third cycle, as a 30 Hz camera at a 100 Hz control rate), planner, pose
+// error, law, limits, virtual-point events and the record. The robot is an
+// ideal unicycle with exact wheel angles (not timed apart). Arg as above.
 void BM_ControlCycle(benchmark::State& state) {
   Params p;
-  p.controller.period_s = 0.001;
+  constexpr double kPeriod = 0.01;
+  p.controller.period_s = kPeriod;
   const std::vector<Waypoint> path = FigureEight(400, 1.2);
+  const DriveGeometry g = p.robot.geometry();
+  const double cpr = CountsPerWheelRev(p.encoder, p.motor.gear_ratio);
   ControlCycle cycle(p);
   Pose2 pose{0.0, 0.0, kPi / 4};
+  WheelPair<double> phi;
+  double t = 0.0;
+  auto read = [&] {
+    return EncoderReading{{static_cast<std::int64_t>(std::floor(phi.left * cpr / kTwoPi)),
+                           static_cast<std::int64_t>(std::floor(phi.right * cpr / kTwoPi))},
+                          t};
+  };
+  cycle.Start(pose, read());
   const Command first[] = {MakeCommand(static_cast<int>(state.range(0)), path)};
   CycleInput in;
   in.commands = first;
-  in.pose = pose;
-  cycle.Step(in);
-  in.commands = {};
-  double t = 0.001;
+  PoseFix fix;
+  int k = 0;
   for (auto _ : state) {
     in.t_s = t;
-    in.pose = pose;
+    in.encoders = read();
+    fix = {t, pose};
+    in.fixes = (k++ % 3 == 0) ? std::span<const PoseFix>(&fix, 1) : std::span<const PoseFix>{};
     const CycleRecord& r = cycle.Step(in);
     benchmark::DoNotOptimize(r);
-    pose = IntegrateUnicycle(pose, r.desired, 0.001);
-    t += 0.001;
+    in.commands = {};
+    const WheelPair<double> rates = WheelRatesFromTwist(g, r.desired);
+    phi.left += rates.left * kPeriod;
+    phi.right += rates.right * kPeriod;
+    pose = IntegrateUnicycle(pose, r.desired, kPeriod);
+    t += kPeriod;
     if (cycle.planner().mode() == MotionMode::kHold) {
       state.PauseTiming();
       const Command again[] = {MakeCommand(1, path)};

@@ -433,29 +433,14 @@ void RejectNotAvailableYet(const LoadState& st) {
   if (s.plant.mass_scale != 1.0) fail("plant.mass_scale", "needs the dynamic plant, issue 4", "1");
   if (s.plant.inertia_scale != 1.0)
     fail("plant.inertia_scale", "needs the dynamic plant, issue 4", "1");
-  if (s.plant.wheel_radius_scale != std::array<double, 2>{1.0, 1.0}) {
-    fail("plant.wheel_radius_scale", "needs encoders and odometry, issue 3", "[1, 1]");
-  }
-  if (s.plant.track_width_scale != 1.0) {
-    fail("plant.track_width_scale", "needs encoders and odometry, issue 3", "1");
-  }
-  if (s.plant.wheel_slip_sigma != 0.0) {
-    fail("plant.wheel_slip_sigma", "needs encoders and odometry, issue 3", "0");
-  }
-  if (s.vision.enabled)
-    fail("vision.enabled", "the simulated camera arrives with issue 3", "false");
   for (std::size_t i = 0; i < s.events.size(); ++i) {
     const EventSpec& e = s.events[i];
-    const bool camera = e.type == EventType::kVisionBlackout ||
-                        e.type == EventType::kVisionOutlier || e.type == EventType::kKidnap;
-    static constexpr std::string_view kNames[] = {"vision_blackout", "block_wheel", "kidnap",
-                                                  "vision_outlier", "push"};
-    const std::string_view name = kNames[static_cast<int>(e.type)];
+    if (e.type != EventType::kBlockWheel && e.type != EventType::kPush) continue;
+    const std::string_view name = e.type == EventType::kBlockWheel ? "block_wheel" : "push";
     FailPlain(st.file, e.line,
               "events[" + std::to_string(i) + "].event: not available yet (" + std::string(name) +
-                  (camera ? " needs the camera and the EKF, issue 3"
-                          : " needs the dynamic plant, issue 4") +
-                  ") (got " + std::string(name) + "; allowed now: no events)");
+                  " needs the dynamic plant, issue 4) (got " + std::string(name) +
+                  "; allowed now: vision_blackout, vision_outlier, kidnap)");
   }
 }
 

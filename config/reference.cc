@@ -90,11 +90,8 @@ effect yet (MRAC arrives with issue 4)` (restating a default, as
 `profiles/rac.yaml` does, is quiet). A few values are refused outright until the feature exists:
 `controller.law: pure_pursuit` (issue 9), `controller.gains: bandwidth`
 (issue 5), `plant.model: dynamic` and `plant.mass_scale` or
-`plant.inertia_scale` other than 1 (issue 4), `plant.wheel_radius_scale`
-other than `[1, 1]`, `plant.track_width_scale` other than 1 or
-`plant.wheel_slip_sigma` other than 0 (issue 3), `vision.enabled: true`
-(issue 3), and every event (issue 3: `vision_blackout`, `vision_outlier`,
-`kidnap`; issue 4: `block_wheel`, `push`).
+`plant.inertia_scale` other than 1 (issue 4), and the events
+`block_wheel` and `push` (issue 4).
 
 ## Config sections
 

@@ -160,14 +160,14 @@ constexpr Availability kNow{2, true, ""};
 constexpr Availability kDynamics{4, false, "the dynamic robot model"};
 constexpr Availability kMotor{4, false, "the motor model"};
 constexpr Availability kMrac{4, false, "MRAC"};
-constexpr Availability kEncoder{3, false, "encoder odometry"};
-constexpr Availability kEkf{3, false, "the EKF"};
+constexpr Availability kEncoder{3, true, ""};
+constexpr Availability kEkf{3, true, ""};
 constexpr Availability kBandwidth{5, false, "bandwidth gain scheduling"};
 constexpr Availability kRealTime{6, false, "the real-time host"};
 constexpr Availability kWatchdog{7, false, "the command watchdog"};
 constexpr Availability kDynamicPlant{4, false, "the dynamic plant"};
-constexpr Availability kOdometryPlant{3, false, "the encoder and odometry simulation"};
-constexpr Availability kCamera{3, false, "the simulated camera"};
+constexpr Availability kOdometryPlant{3, true, ""};
+constexpr Availability kCamera{3, true, ""};
 
 std::vector<KeySpec> BuildSchema() {
   std::vector<KeySpec> k;
@@ -198,7 +198,7 @@ std::vector<KeySpec> BuildSchema() {
                        "H-bridge supply V_s (100 % duty)", kMotor}));
   k.push_back(MakeKey(
       DIFFCTL_FIELD(params.motor.gear_ratio),
-      {"motor.gear_ratio", "motor turns/wheel turn", OpenClosed(0, 1e4), "gear ratio N", kMotor}));
+      {"motor.gear_ratio", "motor turns/wheel turn", OpenClosed(0, 1e4), "gear ratio N (encoder counts per wheel turn)", kEncoder}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.torque_constant_NmpA),
                       {"motor.torque_constant", "N·m/A", OpenClosed(0, 100),
                        "torque constant k_M of the true motor", kMotor}));
@@ -403,11 +403,11 @@ std::vector<KeySpec> BuildSchema() {
               {"ekf.odometry_sigma0", "m", Closed(0, 1), "σ₀, wheel-travel noise floor", kEkf}));
   k.push_back(MakeKey(
       DIFFCTL_FIELD(params.ekf.process_noise),
-      {"ekf.process_noise", "", Closed(0, 1), "q_a = q_g, pose process noise per 10 ms", kEkf}));
+      {"ekf.process_noise", "", Closed(0, 1), "σ of a pose random walk per 10 ms (Q_pose = q²·T/0.01)", kEkf}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.bias_prior),
                       {"ekf.bias_prior", "", Closed(0, 1), "prior σ of a_L, a_R, g", kEkf}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.bias_walk),
-                      {"ekf.bias_walk", "", Closed(0, 1), "random walk of the biases", kEkf}));
+                      {"ekf.bias_walk", "", Closed(0, 1), "q_a = q_g, random walk of the biases per 10 ms (MATH.md §7.1)", kEkf}));
   k.push_back(MakeKey(
       DIFFCTL_FIELD(params.ekf.vision_sigma_xy_m),
       {"ekf.vision_sigma_xy", "m", OpenClosed(0, 10), "camera σ of x and y assumed", kEkf}));

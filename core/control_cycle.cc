@@ -10,7 +10,16 @@ ControlCycle::ControlCycle(const Params& params)
     : params_(params),
       gains_{params.controller.kx, params.controller.ky, params.controller.kh},
       geometry_(params.robot.geometry()),
+      reader_(params.robot.geometry(), CountsPerWheelRev(params.encoder, params.motor.gear_ratio)),
+      ekf_(params.ekf, params.robot.geometry(), params.controller.period_s),
       planner_(params) {}
+
+void ControlCycle::Start(const Pose2& initial_estimate, const EncoderReading& encoders) {
+  reader_.Reset(encoders);
+  ekf_.Reset(initial_estimate, encoders.t_s);
+  last_estimate_ = initial_estimate;
+  started_ = true;
+}
 
 void ControlCycle::ApplyCommand(const Command& command, const Pose2& estimate, double t_s) {
   Message why;
@@ -35,11 +44,32 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   CycleRecord& r = record_;
   r = CycleRecord{};
   r.t_s = in.t_s;
+  if (!started_) Start({}, in.encoders);
 
-  // Steps 1–3 (encoders, EKF) arrive with issue 3: the measurement is the estimate.
-  const bool pose_ok = IsFinite(in.pose) && std::isfinite(in.t_s);
-  const Pose2 estimate =
-      pose_ok ? Pose2{in.pose.x, in.pose.y, WrapAngle(in.pose.h)} : last_estimate_;
+  // Steps 1–2: encoder counts → wheel distances over the measured interval.
+  bool ok = std::isfinite(in.t_s) && std::isfinite(in.encoders.t_s);
+  WheelMotion motion;
+  if (ok) {
+    motion = reader_.Update(in.encoders);
+    ok = motion.dt_s >= 0.0;
+  }
+  // Step 3: EKF predict with the odometry, then correct with every fix that
+  // arrived (latency-compensated, gated); no fix: bypass, odometry alone.
+  if (ok) {
+    ekf_.Predict(in.encoders.t_s, motion.distance_m);
+    for (const PoseFix& fix : in.fixes) {
+      const FixOutcome outcome = ekf_.Fuse(fix);
+      if (outcome == FixOutcome::kAccepted || outcome == FixOutcome::kInitialized ||
+          outcome == FixOutcome::kReinitialized) {
+        ++r.fixes_fused;
+      } else {
+        ++r.fixes_rejected;
+      }
+    }
+  }
+  const Pose2 filtered = ekf_.pose();
+  ok = ok && IsFinite(filtered);
+  const Pose2 estimate = ok ? filtered : last_estimate_;
 
   // halt first, whatever else is queued; then the commands in order.
   if (in.halt) planner_.Halt(estimate);
@@ -52,16 +82,24 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
     }
   }
 
-  if (!pose_ok) {
-    // Unusable measurement: stop (v_c = ω_c = 0) and say so.
+  r.estimate = estimate;
+  if (!ok) {
+    // Unusable time or estimate: stop (v_c = ω_c = 0), say so, and restart
+    // the filter from the last good estimate so the next cycle is clean.
     ++counters_.nonfinite_warnings;
     r.fault = true;
-    r.estimate = estimate;
     r.mode = planner_.mode();
+    ekf_.Reset(last_estimate_, std::isfinite(in.encoders.t_s) ? in.encoders.t_s : ekf_.last_time_s());
+    if (std::isfinite(in.encoders.t_s)) reader_.Reset(in.encoders);
     return r;
   }
   last_estimate_ = estimate;
-  r.estimate = estimate;
+  const Eigen::Matrix3d p = ekf_.pose_covariance();
+  r.covariance = {p(0, 0), p(0, 1), p(0, 2), p(1, 1), p(1, 2), p(2, 2)};
+  r.has_covariance = true;
+  r.bias = ekf_.bias();
+  r.has_bias = params_.ekf.model == EkfModel::kBias;
+  r.measured = motion.twist;
 
   // Step 4: the planner's reference; step 5: pose error and the law.
   r.reference = planner_.Step(in.t_s, estimate);

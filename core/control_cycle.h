@@ -2,10 +2,10 @@
 // simulator and the real-time node. Allocation-free, lock-free, no I/O;
 // memory is allocated in the constructor.
 //
-// Issue 2 state: the cycle runs on the pose it is given (the simulated
-// plant's true pose; encoders and the EKF plug in with issue 3) and outputs
-// the desired (v_d, ω_d), which the host applies to the kinematic plant
-// (MRAC and the duty map plug in with issue 4).
+// The cycle reads encoder counts and camera fixes, estimates the pose with the
+// EKF (odometry alone while the camera is blind), and outputs the desired
+// (v_d, ω_d), which the host applies to the kinematic plant (MRAC and the
+// duty map plug in with issue 4). It never sees the true pose.
 #pragma once
 
 #include <array>
@@ -13,7 +13,9 @@
 #include <span>
 
 #include "core/commands.h"
+#include "core/ekf.h"
 #include "core/message.h"
+#include "core/odometry.h"
 #include "core/params.h"
 #include "core/planner.h"
 #include "core/supervisor.h"
@@ -24,7 +26,8 @@ namespace diffctl {
 
 struct CycleInput {
   double t_s = 0.0;                   // the cycle's start time
-  Pose2 pose;                         // pose measurement used as the estimate
+  EncoderReading encoders;            // Drive::Read: accumulated counts and their time
+  std::span<const PoseFix> fixes;     // camera poses delivered since the last cycle
   std::span<const Command> commands;  // received since the last cycle, oldest first
   bool halt = false;                  // the halt flag: honoured first, whatever is queued
   const SupervisorDecision* supervisor = nullptr;  // decision of the last supervisor step
@@ -34,8 +37,13 @@ struct CycleInput {
 struct CycleRecord {
   double t_s = 0.0;
   Pose2 estimate;
-  std::array<double, 6> covariance{};  // p_xx, p_xy, p_xh, p_yy, p_yh, p_hh (EKF: issue 3)
+  std::array<double, 6> covariance{};  // p_xx, p_xy, p_xh, p_yy, p_yh, p_hh of the estimate
   bool has_covariance = false;
+  std::array<double, 3> bias{};        // a_L, a_R, g (MATH.md §7.1)
+  bool has_bias = false;               // ekf.model: bias
+  Twist2 measured;                     // (v, ω) from the encoders over the last interval
+  int fixes_fused = 0;                 // camera fixes accepted (or re-initialising) this cycle
+  int fixes_rejected = 0;              // gated out, too old, from the future, non-finite
   Reference reference;
   PoseError error;
   Twist2 desired;  // (v_d, ω_d) after clamps and wheel saturation
@@ -57,7 +65,12 @@ class ControlCycle {
  public:
   explicit ControlCycle(const Params& params);
 
-  /// One cycle, in DESIGN.md §1 order (steps 4, 5 and 9 so far). Never
+  /// Before the first Step: where the robot is believed to start (until a
+  /// camera fix says otherwise) and the encoders' reading there. Step
+  /// without Start starts at the origin with the first reading.
+  void Start(const Pose2& initial_estimate, const EncoderReading& encoders);
+
+  /// One cycle, in DESIGN.md §1 order (steps 1–5 and 9 so far). Never
   /// allocates, never throws. A non-finite value anywhere makes the output
   /// zero, counts a warning, and the next cycle starts clean.
   const CycleRecord& Step(const CycleInput& in);
@@ -71,6 +84,7 @@ class ControlCycle {
   /// Why the last rejected command was rejected.
   const Message& last_rejection() const { return last_rejection_; }
   const TrackingGains& gains() const { return gains_; }
+  const Ekf& ekf() const { return ekf_; }
 
  private:
   void ApplyCommand(const Command& command, const Pose2& estimate, double t_s);
@@ -78,6 +92,9 @@ class ControlCycle {
   Params params_;
   TrackingGains gains_;
   DriveGeometry geometry_;
+  DisplacementReader reader_;
+  Ekf ekf_;
+  bool started_ = false;
   Planner planner_;
   CycleRecord record_;
   CycleCounters counters_;

@@ -77,12 +77,17 @@ void CsvLogWriter::OnCycle(const CycleRecord& r, const Pose2& truth, double cros
   Field(&row, r.reference.twist.w);
   Field(&row, r.desired.v);
   Field(&row, r.desired.w);
-  Empty(&row, 2);    // v, w measured: encoders arrive with issue 3
-  Empty(&row, 8);    // tau_l, tau_r, duty_l, duty_r, theta_1..4: issue 4
-  row.append("0,");  // vision: no camera yet
+  Field(&row, r.measured.v);
+  Field(&row, r.measured.w);
+  Empty(&row, 8);  // tau_l, tau_r, duty_l, duty_r, theta_1..4: issue 4
+  row.append(r.fixes_fused > 0 ? "1," : "0,");
   row.append(MotionModeName(r.mode));
   row.push_back(',');
-  Empty(&row, 3);  // a_l, a_r, g_track: issue 3
+  if (r.has_bias) {
+    for (double b : r.bias) Field(&row, b);
+  } else {
+    Empty(&row, 3);
+  }
   Field(&row, r.reference.accel.v);
   Field(&row, r.reference.accel.w);
   Field(&row, cross_track_m);

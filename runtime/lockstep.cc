@@ -6,6 +6,9 @@
 
 #include "core/polyline.h"
 #include "core/pose_error.h"
+#include "runtime/pose_source.h"
+#include "sim/camera.h"
+#include "sim/encoders.h"
 #include "sim/kinematic_plant.h"
 
 namespace diffctl {
@@ -48,27 +51,56 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
 
   ControlCycle cycle(params);
   Supervisor supervisor(params.supervisor);
-  KinematicPlant plant(scenario.plant.initial_pose, dt);
+  KinematicPlant plant(scenario.plant.initial_pose, dt, params.robot.geometry(), scenario.plant,
+                       scenario.seed);
+  const Encoders encoders(params.encoder, params.motor.gear_ratio);
+  Camera camera(scenario.vision, scenario.seed);
+  SimCameraSource camera_source(&camera);
   int max_path = 2;
-  for (const TimedCommand& c : scenario.commands)
+  for (const TimedCommand& c : scenario.commands) {
     max_path = std::max<int>(max_path, static_cast<int>(c.command.points.size()));
+  }
   PolylineTracker polyline(max_path);
   bool on_polyline = false;
 
+  // Blackouts are known in advance; kidnaps and outliers happen at their time.
+  std::vector<std::pair<double, double>> blackouts;
+  for (const EventSpec& e : scenario.events) {
+    if (e.type == EventType::kVisionBlackout) {
+      camera.Blackout(e.t_s, e.t_s + e.duration_s);
+      blackouts.emplace_back(e.t_s, e.t_s + e.duration_s + 0.1);
+    }
+  }
+  std::size_t next_event = 0;
+
   RunSummary summary;
-  Rms cross_track, err_x, err_y, err_h, est_xy;
+  Rms cross_track, err_x, err_y, err_h, est_xy, est_h;
+  double nees_sum = 0.0;
+  std::int64_t nees_n = 0;
   SupervisorDecision decision;
   bool have_decision = false;
   std::size_t next_command = 0;
   std::vector<Command> all_commands;  // contiguous, so each cycle gets a view
   all_commands.reserve(scenario.commands.size());
   for (const TimedCommand& c : scenario.commands) all_commands.push_back(c.command);
+  std::vector<PoseFix> fixes;
+  fixes.reserve(1024);
+
+  // The robot is put down at its initial pose, which the controller is told.
+  cycle.Start(scenario.plant.initial_pose, {encoders.Count(plant.wheel_angle_rad()), 0.0});
 
   const auto wall_start = std::chrono::steady_clock::now();
   // Countdowns instead of n % period: the loop runs at the physics rate.
   std::int64_t to_control = 0, to_supervisor = 0;
   for (std::int64_t n = 0;; ++n) {
     const double t = static_cast<double>(n) / rate;
+    for (; next_event < scenario.events.size() && scenario.events[next_event].t_s <= t + 1e-12;
+         ++next_event) {
+      const EventSpec& e = scenario.events[next_event];
+      if (e.type == EventType::kKidnap) plant.SetPose(e.pose);  // odometry does not see it
+      if (e.type == EventType::kVisionOutlier) camera.InjectOutlier(e.offset);
+    }
+    camera.Step(t, plant.pose());
     if (to_control-- == 0) {
       to_control = control_every - 1;
       // Commands due by now, in file order.
@@ -81,10 +113,14 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
       for (const Command& c : due) {
         on_polyline = c.type == CommandType::kFollowPath && polyline.Set(c.points);
       }
+      fixes.clear();
+      PoseFix fix;
+      while (fixes.size() < fixes.capacity() && camera_source.Poll(t, &fix)) fixes.push_back(fix);
       const std::int64_t rejected_before = cycle.counters().commands_rejected;
       CycleInput in;
       in.t_s = t;
-      in.pose = plant.pose();
+      in.encoders = {encoders.Count(plant.wheel_angle_rad()), t};
+      in.fixes = fixes;
       in.commands = due;
       in.supervisor = have_decision ? &decision : nullptr;
       const CycleRecord& r = cycle.Step(in);
@@ -93,6 +129,8 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
         summary.rejections.push_back(cycle.last_rejection().str());
       }
       plant.SetCommand(r.desired);
+      summary.vision_accepted += r.fixes_fused;
+      summary.vision_rejected += r.fixes_rejected;
 
       // Metrics against the truth.
       const Pose2& truth = plant.pose();
@@ -121,7 +159,20 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
         err_y.Add(r.error.y);
         err_h.Add(r.error.h);
       }
-      est_xy.Add(std::hypot(r.estimate.x - truth.x, r.estimate.y - truth.y));
+      const double e_xy = std::hypot(r.estimate.x - truth.x, r.estimate.y - truth.y);
+      est_xy.Add(e_xy);
+      est_h.Add(WrapAngle(truth.h - r.estimate.h));
+      summary.ekf_max_error_xy_m = std::max(summary.ekf_max_error_xy_m, e_xy);
+      for (const auto& [t0, t1] : blackouts) {
+        if (t >= t0 && t < t1) {
+          summary.ekf_max_error_blackout_m = std::max(summary.ekf_max_error_blackout_m, e_xy);
+        }
+      }
+      const double nees = cycle.ekf().Nees(truth);
+      if (std::isfinite(nees)) {
+        nees_sum += nees;
+        ++nees_n;
+      }
       if (sink != nullptr) sink->OnCycle(r, truth, xt);
     }
     if (to_supervisor-- == 0) {
@@ -151,6 +202,16 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   summary.rms_error_y_m = err_y.value();
   summary.rms_error_h_rad = err_h.value();
   summary.ekf_rmse_xy_m = est_xy.value();
+  summary.ekf_rmse_h_rad = est_h.value();
+  if (nees_n > 0) summary.ekf_nees_mean = nees_sum / static_cast<double>(nees_n);
+  summary.final_bias = cycle.ekf().bias();
+  const Eigen::Matrix3d p_end = cycle.ekf().pose_covariance();
+  summary.final_position_sigma_m = std::sqrt(p_end(0, 0) + p_end(1, 1));
+  summary.vision_reinitialized = cycle.ekf().counters().reinitialized;
+  const CameraCounters cam = camera.counters();
+  summary.camera_captured = cam.captured;
+  summary.camera_dropped = cam.dropped;
+  summary.camera_delivered = cam.delivered;
 
   const Pose2& truth = plant.pose();
   summary.final_pose = truth;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,9 +42,18 @@ struct RunSummary {
   double rms_error_x_m = 0.0, rms_error_y_m = 0.0, rms_error_h_rad = 0.0;
   double final_position_error_m = 0.0;
   double final_heading_error_rad = 0.0;
-  // Estimation (estimate vs truth).
+  // Estimation (estimate vs truth, every control cycle).
   double ekf_rmse_xy_m = 0.0;
-  std::optional<double> ekf_nees_mean;  // no EKF yet: absent
+  double ekf_rmse_h_rad = 0.0;
+  double ekf_max_error_xy_m = 0.0;
+  double ekf_max_error_blackout_m = 0.0;  // within vision_blackout events (+ 0.1 s)
+  std::optional<double> ekf_nees_mean;    // mean NEES of the pose (MATH.md §7)
+  std::array<double, 3> final_bias{};     // a_L, a_R, g at the end
+  double final_position_sigma_m = 0.0;    // √(P_xx + P_yy) at the end
+  std::int64_t vision_accepted = 0;       // fixes fused (incl. (re)initialisations)
+  std::int64_t vision_rejected = 0;       // gated out, too old, from the future, non-finite
+  std::int64_t vision_reinitialized = 0;
+  std::int64_t camera_captured = 0, camera_dropped = 0, camera_delivered = 0;
   // Run.
   std::int64_t cycles = 0;
   std::int64_t physics_steps = 0;

@@ -22,9 +22,9 @@ struct PlantSpec {
   Pose2 initial_pose;
 };
 
-/// The simulated overhead camera (issue 3).
+/// The simulated overhead camera.
 struct VisionSpec {
-  bool enabled = false;
+  bool enabled = true;
   double rate_hz = 30.0;
   double sigma_xy_m = 0.003;
   double sigma_h_rad = 0.01;

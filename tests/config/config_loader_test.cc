@@ -344,9 +344,9 @@ TEST(ConfigLoader, WarningsForKeysNotInEffect) {
   const Params p =
       LoadConfigText("controller:\n  kx: 2\n  kv: 3\nekf:\n  model: pose\n", "a.yaml", &warnings);
   EXPECT_EQ(p.controller.kv, 3.0);
+  // ekf.model is in effect since issue 3: only kv warns.
   EXPECT_THAT(warnings,
-              ElementsAre("controller.kv = 3 has no effect yet (MRAC arrives with issue 4)",
-                          "ekf.model = pose has no effect yet (the EKF arrives with issue 3)"));
+              ElementsAre("controller.kv = 3 has no effect yet (MRAC arrives with issue 4)"));
   warnings.clear();
   LoadConfigText(
       "controller: {kx: 2}\nsupervisor: {command_timeout: 1}\nruntime: {priorities: {vision: "

@@ -66,7 +66,7 @@ TEST(ScenarioLoader, DefaultsWithoutConfig) {
   EXPECT_EQ(s.seed, 7u);
   EXPECT_EQ(s.params.controller.ky, Params{}.controller.ky);
   EXPECT_EQ(s.plant.model, PlantModel::kKinematic);
-  EXPECT_FALSE(s.vision.enabled);
+  EXPECT_TRUE(s.vision.enabled);  // the chapter's robot has its overhead camera
   EXPECT_TRUE(s.commands.empty());
   EXPECT_TRUE(s.warnings.empty());
   // An empty scenario is the default one.
@@ -248,19 +248,10 @@ TEST(ScenarioLoader, NotAvailableYetInThePlantAndCamera) {
       ScenarioErrorOf("plant:\n  inertia_scale: 0.5\n"),
       "scenarios/x.yaml:2: plant.inertia_scale: not available yet (needs the dynamic plant, issue "
       "4) (got 0.5; allowed now: 1)");
-  EXPECT_EQ(ScenarioErrorOf("plant:\n  wheel_radius_scale: [1, 1.002]\n"),
-            "scenarios/x.yaml:2: plant.wheel_radius_scale: not available yet (needs encoders and "
-            "odometry, issue 3) (got [1, 1.002]; allowed now: [1, 1])");
-  EXPECT_EQ(ScenarioErrorOf("plant:\n  track_width_scale: 1.01\n"),
-            "scenarios/x.yaml:2: plant.track_width_scale: not available yet (needs encoders and "
-            "odometry, issue 3) (got 1.01; allowed now: 1)");
-  EXPECT_EQ(ScenarioErrorOf("plant:\n  wheel_slip_sigma: 0.01\n"),
-            "scenarios/x.yaml:2: plant.wheel_slip_sigma: not available yet (needs encoders and "
-            "odometry, issue 3) (got 0.01; allowed now: 0)");
-  EXPECT_EQ(
-      ScenarioErrorOf("vision:\n  rate_hz: 30\n  enabled: true\n"),
-      "scenarios/x.yaml:3: vision.enabled: not available yet (the simulated camera arrives with "
-      "issue 3) (got true; allowed now: false)");
+  // Imperfect wheels, slip and the camera are simulated since issue 3.
+  EXPECT_NO_THROW(Load(
+      "plant:\n  wheel_radius_scale: [1, 1.002]\n  track_width_scale: 1.01\n  wheel_slip_sigma: "
+      "0.01\nvision:\n  rate_hz: 30\n  enabled: true\n"));
   EXPECT_EQ(
       ScenarioErrorOf("controller:\n  law: pure_pursuit\n"),
       "scenarios/x.yaml:2: controller.law: not available yet (the pure-pursuit comparison law "
@@ -273,11 +264,9 @@ TEST(ScenarioLoader, NotAvailableYetInThePlantAndCamera) {
 TEST(ScenarioLoader, WarningsForKeysNotInEffect) {
   // plant.mass_scale = 1 restates the default: quiet (any other value is an error today).
   const Scenario s = Load("controller: {kv: 3}\nplant: {mass_scale: 1}\nvision: {rate_hz: 60}\n");
-  EXPECT_THAT(
-      s.warnings,
-      ElementsAre(
-          "controller.kv = 3 has no effect yet (MRAC arrives with issue 4)",
-          "vision.rate_hz = 60 has no effect yet (the simulated camera arrives with issue 3)"));
+  // vision.rate_hz is in effect (issue 3): no warning.
+  EXPECT_THAT(s.warnings,
+              ElementsAre("controller.kv = 3 has no effect yet (MRAC arrives with issue 4)"));
 }
 
 TEST(ScenarioLoader, WarningsIncludeTheConfigFile) {
@@ -477,19 +466,14 @@ TEST(ScenarioCommands, ValidationFailure) {
 
 // ---- events ------------------------------------------------------------------------
 
-TEST(ScenarioEvents, EveryEventIsParsedThenRejected) {
+TEST(ScenarioEvents, EventsOfTheDynamicPlantAreParsedThenRejected) {
   struct Case {
     std::string item;
     std::string issue;
   };
   const std::vector<Case> cases = {
-      {"{t: 4, duration: 2, event: vision_blackout}",
-       "vision_blackout needs the camera and the EKF, issue 3"},
       {"{t: 6, duration: 1, event: block_wheel, wheel: left}",
        "block_wheel needs the dynamic plant, issue 4"},
-      {"{t: 8, event: kidnap, pose: [1, 0.5, 0]}", "kidnap needs the camera and the EKF, issue 3"},
-      {"{t: 9, event: vision_outlier, offset: [0.5, 0, 0]}",
-       "vision_outlier needs the camera and the EKF, issue 3"},
       {"{t: 10, duration: 2, event: push, force: [0, 0.2]}",
        "push needs the dynamic plant, issue 4"},
   };
@@ -499,6 +483,20 @@ TEST(ScenarioEvents, EveryEventIsParsedThenRejected) {
         StartsWith("scenarios/x.yaml:3: events[0].event: not available yet (" + c.issue + ")"))
         << c.item;
   }
+}
+
+TEST(ScenarioEvents, CameraEventsAreAccepted) {
+  const Scenario s = Load(
+      "duration: 30\nevents:\n  - {t: 8, event: kidnap, pose: [1, 0.5, 0]}\n"
+      "  - {t: 4, duration: 2, event: vision_blackout}\n"
+      "  - {t: 9, event: vision_outlier, offset: [0.5, 0, 0]}\n");
+  ASSERT_EQ(s.events.size(), 3u);
+  EXPECT_EQ(s.events[0].type, EventType::kVisionBlackout);  // sorted by t
+  EXPECT_EQ(s.events[0].duration_s, 2.0);
+  EXPECT_EQ(s.events[1].type, EventType::kKidnap);
+  EXPECT_EQ(s.events[1].pose.x, 1.0);
+  EXPECT_EQ(s.events[2].type, EventType::kVisionOutlier);
+  EXPECT_EQ(s.events[2].offset[0], 0.5);
 }
 
 TEST(ScenarioEvents, FieldsAreValidatedFirst) {

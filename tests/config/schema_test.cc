@@ -65,15 +65,17 @@ TEST(Schema, SectionsFollowDesign) {
 }
 
 // The keys in effect in this version (issue 2), as listed in the brief.
-TEST(Schema, KeysInEffectAreThoseOfIssue2) {
+TEST(Schema, KeysInEffectAreThoseOfIssues2And3) {
   std::set<std::string> expected = {
       "robot.wheel_radius",   "robot.track_width", "controller.period", "controller.law",
       "controller.gains",     "controller.kx",     "controller.ky",     "controller.kh",
-      "runtime.physics_rate", "plant.model",       "plant.initial_pose"};
+      "runtime.physics_rate", "plant.model",       "plant.initial_pose", "motor.gear_ratio",
+      "plant.wheel_radius_scale", "plant.track_width_scale", "plant.wheel_slip_sigma"};
   std::set<std::string> actual;
   for (const KeySpec& key : Schema()) {
     const std::string path(key.path);
     if (path.starts_with("limits.") || path.starts_with("planner.") || path.starts_with("field.") ||
+        path.starts_with("encoder.") || path.starts_with("ekf.") || path.starts_with("vision.") ||
         (path.starts_with("supervisor.") && path != "supervisor.command_timeout")) {
       expected.insert(path);
     }
@@ -84,10 +86,8 @@ TEST(Schema, KeysInEffectAreThoseOfIssue2) {
 
 TEST(Schema, IssuesOfPendingKeys) {
   EXPECT_EQ(FindKey("controller.kv")->availability.issue, 4);
-  EXPECT_EQ(FindKey("motor.gear_ratio")->availability.issue, 4);
+  EXPECT_EQ(FindKey("motor.torque_constant")->availability.issue, 4);
   EXPECT_EQ(FindKey("robot.mass")->availability.issue, 4);
-  EXPECT_EQ(FindKey("encoder.quadrature")->availability.issue, 3);
-  EXPECT_EQ(FindKey("ekf.slip_k")->availability.issue, 3);
   EXPECT_EQ(FindKey("controller.bandwidth")->availability.issue, 5);
   EXPECT_EQ(FindKey("controller.damping")->availability.issue, 5);
   EXPECT_EQ(FindKey("runtime.cpu_affinity")->availability.issue, 6);

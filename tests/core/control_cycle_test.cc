@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "core/kinematics.h"
+#include "core/odometry.h"
 #include "tests/core/alloc_guard.h"
 #include "tests/core/test_util.h"
 
@@ -23,25 +24,44 @@ Command SetVelocity(double v, double angle) {
   return c;
 }
 
-// Runs cycles on an ideal unicycle fed with the cycle's (v_d, ω_d).
+// Runs cycles on an ideal unicycle fed with the cycle's (v_d, ω_d); the cycle
+// sees it only through quantised encoder counts (no camera here).
 struct Loop {
-  explicit Loop(const Params& p) : params(p), cycle(p) {}
+  explicit Loop(const Params& p)
+      : params(p), cycle(p), cpr(CountsPerWheelRev(p.encoder, p.motor.gear_ratio)) {
+    cycle.Start(pose, Read());
+  }
+  EncoderReading Read() const {
+    // n = floor(φ · CPR / 2π) of the true wheel angles.
+    auto count = [&](double phi) {
+      return static_cast<std::int64_t>(std::floor(phi * cpr / kTwoPi));
+    };
+    return {{count(wheel_angle.left), count(wheel_angle.right)}, t};
+  }
   const CycleRecord& Tick(std::span<const Command> commands = {}, bool halt = false,
                           const SupervisorDecision* decision = nullptr) {
     CycleInput in;
     in.t_s = t;
-    in.pose = pose;
+    in.encoders = Read();
     in.commands = commands;
     in.halt = halt;
     in.supervisor = decision;
     const CycleRecord& r = cycle.Step(in);
-    pose = IntegrateUnicycle(pose, r.desired, params.controller.period_s);
-    t += params.controller.period_s;
+    truth_at_cycle = pose;
+    const double dt = params.controller.period_s;
+    const WheelPair<double> rates = WheelRatesFromTwist(params.robot.geometry(), r.desired);
+    wheel_angle.left += rates.left * dt;
+    wheel_angle.right += rates.right * dt;
+    pose = IntegrateUnicycle(pose, r.desired, dt);
+    t += dt;
     return r;
   }
   Params params;
   ControlCycle cycle;
+  double cpr;
   Pose2 pose;
+  Pose2 truth_at_cycle;  // the true pose the last cycle's encoders saw
+  WheelPair<double> wheel_angle;
   double t = 0.0;
 };
 
@@ -87,25 +107,51 @@ TEST(ControlCycleTest, NoHeapAllocationInAnyCommandOrCycle) {
   EXPECT_EQ(loop.cycle.counters().commands_rejected, 1);
 }
 
-TEST(ControlCycleTest, NonFinitePoseStopsAndCountsThenRecovers) {
+TEST(ControlCycleTest, NonFiniteTimeStopsAndCountsThenRecovers) {
   Params p;
   Loop loop(p);
   const Command go[] = {SetVelocity(0.2, 0.0)};
   loop.Tick(go);
   for (int k = 0; k < 20; ++k) loop.Tick();
-  const Pose2 before = loop.pose;
-  loop.pose.x = std::numeric_limits<double>::quiet_NaN();
+  const double t_good = loop.t;
+  loop.t = std::numeric_limits<double>::quiet_NaN();  // a broken clock
   const CycleRecord& bad = loop.Tick();
   EXPECT_TRUE(bad.fault);
   EXPECT_EQ(bad.desired.v, 0.0);
   EXPECT_EQ(bad.desired.w, 0.0);
   EXPECT_EQ(loop.cycle.counters().nonfinite_warnings, 1);
-  // The next cycle with a good pose is clean and moving again.
-  loop.pose = before;
+  // The next cycle with a good time is clean and moving again.
+  loop.t = t_good + p.controller.period_s;
   const CycleRecord& good = loop.Tick();
   EXPECT_FALSE(good.fault);
   EXPECT_TRUE(std::isfinite(good.desired.v));
   EXPECT_GT(good.desired.v, 0.0);
+}
+
+TEST(ControlCycleTest, RunsOnTheEstimateFromTheEncoders) {
+  // Odometry alone on an ideal robot: the estimate differs from the truth only
+  // by the count quantisation. A count is 2πR/CPR_w = 2.07e−5 m; the heading
+  // error is bounded by two counts over the track, 2·2.07e−5/0.07 = 5.9e−4 rad
+  // (counts are accumulated, so it does not grow), so after ~1 m the position
+  // error stays within 1 m·5.9e−4 + a few counts ≈ 0.7 mm.
+  Params p;
+  Loop loop(p);
+  Command point;
+  point.type = CommandType::kSetPoint;
+  point.target = {0.8, 0.5, 0.0, false, 0.0};
+  const Command one[] = {point};
+  loop.Tick(one);
+  double worst = 0.0;
+  for (int k = 0; k < 400; ++k) {
+    const CycleRecord& r = loop.Tick();
+    worst = std::max(worst, std::hypot(r.estimate.x - loop.truth_at_cycle.x,
+                                       r.estimate.y - loop.truth_at_cycle.y));
+    EXPECT_TRUE(r.has_covariance);
+    EXPECT_GE(r.covariance[0], 0.0);
+  }
+  EXPECT_LT(worst, 7e-4);
+  EXPECT_GT(worst, 0.0);  // it is an estimate, not the truth
+  EXPECT_LT(std::hypot(loop.pose.x - 0.8, loop.pose.y - 0.5), 2e-3);
 }
 
 TEST(ControlCycleTest, InvalidCommandIsRejectedAndTheOldOneGoesOn) {
@@ -138,15 +184,18 @@ TEST(ControlCycleTest, HaltFlagWinsAndStopsAtOnce) {
 
 TEST(ControlCycleTest, OutputsRespectTheLimits) {
   Params p;
+  // A ghost at v_max with wheels that cannot reach it: 0.5 m/s needs
+  // 0.5/0.025 = 20 rad/s of each wheel, the limit is 12 rad/s, so the law's
+  // output is cut every cycle; every output must keep |v| ≤ v_max,
+  // |ω| ≤ ω_max and each wheel ≤ wheel_speed_max.
+  p.planner.speed_mps = p.limits.v_max_mps;
+  p.limits.wheel_speed_max_radps = 12.0;
   Loop loop(p);
-  // A reference that starts far away makes the law ask for a lot: the cycle
-  // must still keep |v| ≤ v_max, |ω| ≤ ω_max and each wheel ≤ wheel_speed_max.
   Command point;
   point.type = CommandType::kSetPoint;
   point.target = {2.0, 1.5, 0.0, false, 0.0};
   const Command one[] = {point};
   loop.Tick(one);
-  loop.pose = {-2.0, -1.5, 2.5};  // the robot was carried off
   const DriveGeometry g = p.robot.geometry();
   for (int k = 0; k < 300; ++k) {
     const CycleRecord& r = loop.Tick();
@@ -156,6 +205,7 @@ TEST(ControlCycleTest, OutputsRespectTheLimits) {
     EXPECT_LE(std::abs(wheels.left), p.limits.wheel_speed_max_radps * (1 + 1e-12));
     EXPECT_LE(std::abs(wheels.right), p.limits.wheel_speed_max_radps * (1 + 1e-12));
   }
+  EXPECT_GT(loop.cycle.counters().saturated_cycles, 0);
 }
 
 }  // namespace

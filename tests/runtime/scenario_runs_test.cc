@@ -29,6 +29,21 @@ RunSummary RunFile(const std::string& file, CycleSink* sink = nullptr) {
   return RunLockstep(LoadScenarioFile(kRoot + "/" + file), sink);
 }
 
+// The same without the camera: odometry alone on the ideal plant, where the
+// estimate differs from the truth only by the encoders' quantisation.
+RunSummary RunOdometryOnly(const std::string& file, CycleSink* sink = nullptr) {
+  Scenario s = LoadScenarioFile(kRoot + "/" + file);
+  s.vision.enabled = false;
+  return RunLockstep(s, sink);
+}
+
+// One count of the chapter's encoders, 2πR/CPR_w = 2π·0.025/7598.08 m. The
+// counts are accumulated, so the heading estimate is never off by more than
+// one count of each wheel over the track: c/L rad; lateral errors grow at
+// most by that times the distance travelled.
+const double kCount_m = kTwoPi * 0.025 / 7598.08;
+const double kHeadingBound_rad = kCount_m / 0.07;
+
 TEST(ScenarioRuns, EveryDemoRunsCleanly) {
   for (const char* file :
        {"scenarios/demo/figure_eight.yaml", "scenarios/demo/straight_offset.yaml",
@@ -63,14 +78,15 @@ TEST(ScenarioRuns, SameScenarioSameRun) {
 
 TEST(ScenarioRuns, SquareIsDoneOnItsEdges) {
   // On the ideal plant the robot follows the ghost, whose legs lie exactly on
-  // the edges; what remains is rounding (far below the 0.7 mm MATH.md §10
-  // reports for a dynamic robot).
-  const RunSummary r = RunFile("scenarios/demo/square_trajectory.yaml");
+  // the edges; what remains is the odometry's quantisation.
+  // 4 m of edges: at most 4 m · c/L off the line, plus two counts.
+  const RunSummary r = RunOdometryOnly("scenarios/demo/square_trajectory.yaml");
+  const double bound = 4.0 * kHeadingBound_rad + 2.0 * kCount_m;
   EXPECT_EQ(r.final_mode, "hold");
   EXPECT_EQ(r.arrivals, 4);
-  EXPECT_LT(r.max_cross_track_m, 1e-9);
-  EXPECT_LT(r.final_position_error_m, 1e-9);
-  EXPECT_LT(r.final_heading_error_rad, 1e-9);
+  EXPECT_LT(r.max_cross_track_m, bound);
+  EXPECT_LT(r.final_position_error_m, bound);
+  EXPECT_LT(r.final_heading_error_rad, kHeadingBound_rad + 1e-6);
 }
 
 TEST(ScenarioRuns, FigureEightEndsAtItsStartWithinThePolylineSag) {
@@ -88,10 +104,16 @@ TEST(ScenarioRuns, FigureEightEndsAtItsStartWithinThePolylineSag) {
     kappa_max =
         std::max(kappa_max, std::abs(xp * ypp - yp * xpp) / std::pow(xp * xp + yp * yp, 1.5));
   }
-  const RunSummary r = RunFile("scenarios/demo/figure_eight.yaml");
+  // Odometry alone adds at most 7.3 m · c/L of lateral drift, and the
+  // midpoint rule shortens each tick's chord by Δd·Δh²/24 along the track
+  // (Δd = 0.3 m/s · 52 ms, Δh = κΔd): at most 470 ticks of it.
+  const double lap_m = 7.3167, dd = 0.3 * 0.052;
+  const double odometry = lap_m * kHeadingBound_rad + 470 * dd * std::pow(kappa_max * dd, 2) / 24;
+  const RunSummary r = RunOdometryOnly("scenarios/demo/figure_eight.yaml");
   EXPECT_EQ(r.final_mode, "hold");
-  EXPECT_LT(r.max_cross_track_m, c * c * kappa_max / 8.0 * 1.05);  // 5 %: the points are resampled
-  EXPECT_LT(r.final_position_error_m, 1e-6);
+  // 5 %: the points are resampled.
+  EXPECT_LT(r.max_cross_track_m, c * c * kappa_max / 8.0 * 1.05 + odometry);
+  EXPECT_LT(r.final_position_error_m, odometry + 2.0 * kCount_m);
 }
 
 TEST(ScenarioRuns, OffsetStartConvergesOntoTheLine) {
@@ -106,7 +128,7 @@ TEST(ScenarioRuns, OffsetStartConvergesOntoTheLine) {
   const double t_peak = (b - sigma * a) / (sigma * b);
   const double peak = std::abs((a + b * t_peak) * std::exp(-sigma * t_peak));
   MemorySink sink;
-  const RunSummary r = RunFile("scenarios/demo/straight_offset.yaml", &sink);
+  const RunSummary r = RunOdometryOnly("scenarios/demo/straight_offset.yaml", &sink);
   EXPECT_LE(r.max_cross_track_m, 1.02 * peak);
   EXPECT_GT(r.max_cross_track_m, 0.05);  // it does drift first: the heading points away
   ASSERT_FALSE(sink.rows.empty());
@@ -114,7 +136,7 @@ TEST(ScenarioRuns, OffsetStartConvergesOntoTheLine) {
   for (const auto& row : sink.rows) {
     if (std::isfinite(row[8])) last = row[8];
   }
-  EXPECT_LT(std::abs(last), 1e-4);
+  EXPECT_LT(std::abs(last), 1e-4 + 3.5 * kHeadingBound_rad);  // 3.5 m travelled
 }
 
 TEST(ScenarioRuns, ChapterModeArrivesByTheSupervisor) {

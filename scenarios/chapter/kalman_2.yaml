@@ -1,0 +1,27 @@
+# The chapter's Kalman filter simulation 2 (§3.1.7.2): the robot drives
+# straight at heading h = pi while the 3-state filter of MATH.md §7 fuses
+# odometry with the overhead camera, with the variances of MATH.md §7:
+# camera R_v = diag(0.005², 0.005², 0.02²), odometry Σ_u = diag(k_d|d_j| + σ₀²)
+# with k_d = 1e-4 m, σ₀ = 1e-4 m. Compare ekf.model: bias (the default).
+duration: 12.0
+seed: 2
+config: profiles/rac.yaml
+ekf:
+  model: pose
+  slip_k: 0.0
+  odometry_k: 1.0e-4
+  odometry_sigma0: 1.0e-4
+  vision_sigma_xy: 0.005
+  vision_sigma_h: 0.02
+plant:
+  model: kinematic
+  initial_pose: [1.0, 0.0, 3.141593]
+  wheel_slip_sigma: 0.002
+vision:
+  enabled: true
+  rate_hz: 30
+  sigma_xy: 0.005
+  sigma_h: 0.02
+commands:
+  - {t: 0.0, cmd: set_velocity, v: 0.2, angle: 3.141593}
+  - {t: 10.0, cmd: halt}
