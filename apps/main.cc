@@ -1,5 +1,10 @@
 // diffctl: the command-line interface. Subcommands only wire parts together.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
 #include <cstdio>
+#include <thread>
+#include <vector>
 #include <exception>
 #include <fstream>
 #include <iostream>
@@ -15,10 +20,56 @@
 
 namespace {
 
+// Runs the scenario with `seeds` consecutive seeds (from its own) on all
+// cores and returns, for every numeric field of the summary, its mean, min
+// and max over the runs, and the runs' seeds.
+nlohmann::ordered_json RunSeeds(const diffctl::Scenario& scenario, int seeds) {
+  std::vector<nlohmann::ordered_json> results(static_cast<size_t>(seeds));
+  std::atomic<int> next{0};
+  auto work = [&] {
+    for (int i = next++; i < seeds; i = next++) {
+      diffctl::Scenario s = scenario;
+      s.seed = scenario.seed + static_cast<std::uint64_t>(i);
+      results[static_cast<size_t>(i)] = diffctl::SummaryToJson(diffctl::RunLockstep(s, nullptr));
+    }
+  };
+  const unsigned workers = std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(),
+                                                          static_cast<unsigned>(seeds)));
+  std::vector<std::thread> threads;
+  for (unsigned w = 0; w < workers; ++w) threads.emplace_back(work);
+  for (std::thread& t : threads) t.join();
+  nlohmann::ordered_json out;
+  out["runs"] = seeds;
+  out["seeds"] = {scenario.seed, scenario.seed + static_cast<std::uint64_t>(seeds) - 1};
+  for (const auto& [key, value] : results.front().items()) {
+    if (!value.is_number()) continue;
+    double sum = 0.0, lo = INFINITY, hi = -INFINITY;
+    for (const auto& r : results) {
+      const double v = r[key].is_number() ? r[key].get<double>() : NAN;
+      sum += v;
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+    out[key] = {{"mean", sum / seeds}, {"min", lo}, {"max", hi}};
+  }
+  return out;
+}
+
 int RunSim(const std::string& scenario_path, const std::string& log_path,
-           const std::string& summary_path, bool quiet) {
+           const std::string& summary_path, bool quiet, int seeds) {
   const diffctl::Scenario scenario = diffctl::LoadScenarioFile(scenario_path);
   for (const std::string& w : scenario.warnings) fmt::print(stderr, "diffctl: note: {}\n", w);
+  if (seeds > 1) {
+    if (!log_path.empty()) throw std::runtime_error("--log writes one run: not with --seeds");
+    const std::string json = RunSeeds(scenario, seeds).dump(2);
+    if (!summary_path.empty()) {
+      std::ofstream out(summary_path);
+      out << json << '\n';
+      if (!out) throw std::runtime_error(fmt::format("cannot write the summary '{}'", summary_path));
+    }
+    if (!quiet) std::cout << json << '\n';
+    return 0;
+  }
   std::unique_ptr<diffctl::CsvLogWriter> log;
   if (!log_path.empty()) log = std::make_unique<diffctl::CsvLogWriter>(log_path);
   const diffctl::RunSummary summary = diffctl::RunLockstep(scenario, log.get());
@@ -46,6 +97,7 @@ int main(int argc, char** argv) {
 
   std::string scenario_path, log_path, summary_path;
   bool quiet = false;
+  int seeds = 1;
   CLI::App* sim = app.add_subcommand("sim",
                                      "Run a scenario in lockstep (simulated time, deterministic) "
                                      "and print its summary as JSON.");
@@ -55,6 +107,10 @@ int main(int argc, char** argv) {
   sim->add_option("--log", log_path, "Write the per-cycle log (CSV, DESIGN.md §7) to FILE.csv");
   sim->add_option("--summary", summary_path, "Write the summary (JSON, DESIGN.md §8) to FILE.json");
   sim->add_flag("-q,--quiet", quiet, "Do not print the summary on stdout");
+  sim->add_option("--seeds", seeds,
+                  "Run N consecutive seeds (from the scenario's) on all cores and summarise each "
+                  "metric by its mean, min and max")
+      ->check(CLI::Range(1, 100000));
 
   std::string check_path;
   CLI::App* check =
@@ -71,7 +127,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   try {
-    if (sim->parsed()) return RunSim(scenario_path, log_path, summary_path, quiet);
+    if (sim->parsed()) return RunSim(scenario_path, log_path, summary_path, quiet, seeds);
     if (check->parsed()) {
       if (check_config) {
         diffctl::LoadConfigFile(check_path);
