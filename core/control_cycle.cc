@@ -59,6 +59,9 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
     ekf_.Predict(in.encoders.t_s, motion.distance_m);
     for (const PoseFix& fix : in.fixes) {
       const FixOutcome outcome = ekf_.Fuse(fix);
+      if (outcome == FixOutcome::kAccepted || outcome == FixOutcome::kRejected) {
+        r.nis = ekf_.last_nis();
+      }
       if (outcome == FixOutcome::kAccepted || outcome == FixOutcome::kInitialized ||
           outcome == FixOutcome::kReinitialized) {
         ++r.fixes_fused;

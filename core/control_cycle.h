@@ -8,6 +8,7 @@
 // duty map plug in with issue 4). It never sees the true pose.
 #pragma once
 
+#include <cmath>
 #include <array>
 #include <cstdint>
 #include <span>
@@ -44,6 +45,7 @@ struct CycleRecord {
   Twist2 measured;                     // (v, ω) from the encoders over the last interval
   int fixes_fused = 0;                 // camera fixes accepted (or re-initialising) this cycle
   int fixes_rejected = 0;              // gated out, too old, from the future, non-finite
+  double nis = NAN;                    // d² of the last fix gated this cycle (NaN: none)
   Reference reference;
   PoseError error;
   Twist2 desired;  // (v_d, ω_d) after clamps and wheel saturation

@@ -207,6 +207,9 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   summary.final_bias = cycle.ekf().bias();
   const Eigen::Matrix3d p_end = cycle.ekf().pose_covariance();
   summary.final_position_sigma_m = std::sqrt(p_end(0, 0) + p_end(1, 1));
+  for (int i = 0; i < 3; ++i) {
+    summary.final_bias_sigma[i] = std::sqrt(cycle.ekf().covariance()(3 + i, 3 + i));
+  }
   summary.vision_reinitialized = cycle.ekf().counters().reinitialized;
   const CameraCounters cam = camera.counters();
   summary.camera_captured = cam.captured;

@@ -50,6 +50,7 @@ struct RunSummary {
   std::optional<double> ekf_nees_mean;    // mean NEES of the pose (MATH.md §7)
   std::array<double, 3> final_bias{};     // a_L, a_R, g at the end
   double final_position_sigma_m = 0.0;    // √(P_xx + P_yy) at the end
+  std::array<double, 3> final_bias_sigma{};  // σ of a_L, a_R, g at the end
   std::int64_t vision_accepted = 0;       // fixes fused (incl. (re)initialisations)
   std::int64_t vision_rejected = 0;       // gated out, too old, from the future, non-finite
   std::int64_t vision_reinitialized = 0;
