@@ -46,6 +46,7 @@ struct Loop {
     in.commands = commands;
     in.halt = halt;
     in.supervisor = decision;
+    in.fixes = fixes;
     const CycleRecord& r = cycle.Step(in);
     truth_at_cycle = pose;
     const double dt = params.controller.period_s;
@@ -61,6 +62,7 @@ struct Loop {
   double cpr;
   Pose2 pose;
   Pose2 truth_at_cycle;  // the true pose the last cycle's encoders saw
+  std::span<const PoseFix> fixes;  // camera fixes handed to the next cycles
   WheelPair<double> wheel_angle;
   double t = 0.0;
 };
@@ -91,19 +93,33 @@ TEST(ControlCycleTest, NoHeapAllocationInAnyCommandOrCycle) {
   const Command commands[] = {SetVelocity(0.2, 0.0), spin, point, trajectory, follow, bad};
   Supervisor supervisor(p.supervisor);
 
+  // Camera fixes on time, late (fused in the past and re-predicted), far
+  // off (gated out, then re-initialising), too old and from the future.
+  PoseFix fix[2];
   test::AllocationGuard guard;
+  int k_total = 0;
   for (const Command& c : commands) {
     const Command one[] = {c};
     loop.Tick(one);
-    for (int k = 0; k < 200; ++k) {
+    for (int k = 0; k < 200; ++k, ++k_total) {
       const SupervisorDecision d = supervisor.Step(loop.cycle.supervisor_input());
+      const double t = loop.t;
+      const int kind = k_total % 7;
+      fix[0] = {t - (kind == 1 ? 0.1 : 0.0), loop.pose};
+      fix[1] = {kind == 3 ? t - 100.0 : t + 1.0, {loop.pose.x + 1.0, loop.pose.y, loop.pose.h}};
+      loop.fixes = kind == 0 || kind == 1 ? std::span<const PoseFix>(fix, 1)
+                   : kind == 3 || kind == 5 ? std::span<const PoseFix>(fix, 2)
+                                            : std::span<const PoseFix>{};
       loop.Tick({}, false, &d);
     }
   }
+  loop.fixes = {};
   loop.Tick({}, /*halt=*/true);
   const int allocations = guard.count();
   EXPECT_EQ(allocations, 0);
   EXPECT_EQ(loop.cycle.counters().commands_accepted, 5);
+  EXPECT_GT(loop.cycle.ekf().counters().accepted, 100);
+  EXPECT_GT(loop.cycle.ekf().counters().too_old + loop.cycle.ekf().counters().from_future, 100);
   EXPECT_EQ(loop.cycle.counters().commands_rejected, 1);
 }
 
