@@ -3,12 +3,12 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <thread>
-#include <vector>
 #include <exception>
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
@@ -33,8 +33,8 @@ nlohmann::ordered_json RunSeeds(const diffctl::Scenario& scenario, int seeds) {
       results[static_cast<size_t>(i)] = diffctl::SummaryToJson(diffctl::RunLockstep(s, nullptr));
     }
   };
-  const unsigned workers = std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(),
-                                                          static_cast<unsigned>(seeds)));
+  const unsigned workers = std::max(
+      1u, std::min<unsigned>(std::thread::hardware_concurrency(), static_cast<unsigned>(seeds)));
   std::vector<std::thread> threads;
   for (unsigned w = 0; w < workers; ++w) threads.emplace_back(work);
   for (std::thread& t : threads) t.join();
@@ -65,7 +65,8 @@ int RunSim(const std::string& scenario_path, const std::string& log_path,
     if (!summary_path.empty()) {
       std::ofstream out(summary_path);
       out << json << '\n';
-      if (!out) throw std::runtime_error(fmt::format("cannot write the summary '{}'", summary_path));
+      if (!out)
+        throw std::runtime_error(fmt::format("cannot write the summary '{}'", summary_path));
     }
     if (!quiet) std::cout << json << '\n';
     return 0;

@@ -196,9 +196,9 @@ std::vector<KeySpec> BuildSchema() {
   k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.supply_voltage_V),
                       {"motor.supply_voltage", "V", OpenClosed(0, 1000),
                        "H-bridge supply V_s (100 % duty)", kMotor}));
-  k.push_back(MakeKey(
-      DIFFCTL_FIELD(params.motor.gear_ratio),
-      {"motor.gear_ratio", "motor turns/wheel turn", OpenClosed(0, 1e4), "gear ratio N (encoder counts per wheel turn)", kEncoder}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.gear_ratio),
+                      {"motor.gear_ratio", "motor turns/wheel turn", OpenClosed(0, 1e4),
+                       "gear ratio N (encoder counts per wheel turn)", kEncoder}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.torque_constant_NmpA),
                       {"motor.torque_constant", "N·m/A", OpenClosed(0, 100),
                        "torque constant k_M of the true motor", kMotor}));
@@ -401,13 +401,14 @@ std::vector<KeySpec> BuildSchema() {
   k.push_back(
       MakeKey(DIFFCTL_FIELD(params.ekf.odometry_sigma0_m),
               {"ekf.odometry_sigma0", "m", Closed(0, 1), "σ₀, wheel-travel noise floor", kEkf}));
-  k.push_back(MakeKey(
-      DIFFCTL_FIELD(params.ekf.process_noise),
-      {"ekf.process_noise", "", Closed(0, 1), "σ of a pose random walk per 10 ms (Q_pose = q²·T/0.01)", kEkf}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.process_noise),
+                      {"ekf.process_noise", "", Closed(0, 1),
+                       "σ of a pose random walk per 10 ms (Q_pose = q²·T/0.01)", kEkf}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.bias_prior),
                       {"ekf.bias_prior", "", Closed(0, 1), "prior σ of a_L, a_R, g", kEkf}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.bias_walk),
-                      {"ekf.bias_walk", "", Closed(0, 1), "q_a = q_g, random walk of the biases per 10 ms (MATH.md §7.1)", kEkf}));
+                      {"ekf.bias_walk", "", Closed(0, 1),
+                       "q_a = q_g, random walk of the biases per 10 ms (MATH.md §7.1)", kEkf}));
   k.push_back(MakeKey(
       DIFFCTL_FIELD(params.ekf.vision_sigma_xy_m),
       {"ekf.vision_sigma_xy", "m", OpenClosed(0, 10), "camera σ of x and y assumed", kEkf}));

@@ -92,7 +92,8 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
     ++counters_.nonfinite_warnings;
     r.fault = true;
     r.mode = planner_.mode();
-    ekf_.Reset(last_estimate_, std::isfinite(in.encoders.t_s) ? in.encoders.t_s : ekf_.last_time_s());
+    ekf_.Reset(last_estimate_,
+               std::isfinite(in.encoders.t_s) ? in.encoders.t_s : ekf_.last_time_s());
     if (std::isfinite(in.encoders.t_s)) reader_.Reset(in.encoders);
     return r;
   }

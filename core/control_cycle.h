@@ -8,8 +8,8 @@
 // duty map plug in with issue 4). It never sees the true pose.
 #pragma once
 
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <span>
 
@@ -40,12 +40,12 @@ struct CycleRecord {
   Pose2 estimate;
   std::array<double, 6> covariance{};  // p_xx, p_xy, p_xh, p_yy, p_yh, p_hh of the estimate
   bool has_covariance = false;
-  std::array<double, 3> bias{};        // a_L, a_R, g (MATH.md §7.1)
-  bool has_bias = false;               // ekf.model: bias
-  Twist2 measured;                     // (v, ω) from the encoders over the last interval
-  int fixes_fused = 0;                 // camera fixes accepted (or re-initialising) this cycle
-  int fixes_rejected = 0;              // gated out, too old, from the future, non-finite
-  double nis = NAN;                    // d² of the last fix gated this cycle (NaN: none)
+  std::array<double, 3> bias{};  // a_L, a_R, g (MATH.md §7.1)
+  bool has_bias = false;         // ekf.model: bias
+  Twist2 measured;               // (v, ω) from the encoders over the last interval
+  int fixes_fused = 0;           // camera fixes accepted (or re-initialising) this cycle
+  int fixes_rejected = 0;        // gated out, too old, from the future, non-finite
+  double nis = NAN;              // d² of the last fix gated this cycle (NaN: none)
   Reference reference;
   PoseError error;
   Twist2 desired;  // (v_d, ω_d) after clamps and wheel saturation

@@ -21,7 +21,8 @@ WheelMotion DisplacementReader::Update(const EncoderReading& reading) {
   const std::int64_t dn_r = reading.counts.right - last_.counts.right;
   last_ = reading;
   const double rad_per_count = kTwoPi / counts_per_rev_;
-  m.angle_rad = {static_cast<double>(dn_l) * rad_per_count, static_cast<double>(dn_r) * rad_per_count};
+  m.angle_rad = {static_cast<double>(dn_l) * rad_per_count,
+                 static_cast<double>(dn_r) * rad_per_count};
   m.distance_m = {geometry_.wheel_radius_m * m.angle_rad.left,
                   geometry_.wheel_radius_m * m.angle_rad.right};
   m.dd_m = 0.5 * (m.distance_m.left + m.distance_m.right);

@@ -24,14 +24,14 @@ struct EncoderReading {
 
 /// The wheels' motion between two readings.
 struct WheelMotion {
-  double dt_s = 0.0;            // measured elapsed time T
-  WheelPair<double> angle_rad;  // Δφ_j = 2πΔn_j / CPR_w
-  WheelPair<double> rate_radps; // ω_wj = Δφ_j / T (0 when T = 0)
-  WheelPair<double> rpm;        // 60 Δn_j / (CPR_w T)
-  WheelPair<double> distance_m; // d_j = R Δφ_j (nominal R)
-  double dd_m = 0.0;            // Δd = (d_L + d_R)/2
-  double dh_rad = 0.0;          // Δh = (d_R − d_L)/L
-  Twist2 twist;                 // measured (v, ω) = (Δd/T, Δh/T)
+  double dt_s = 0.0;             // measured elapsed time T
+  WheelPair<double> angle_rad;   // Δφ_j = 2πΔn_j / CPR_w
+  WheelPair<double> rate_radps;  // ω_wj = Δφ_j / T (0 when T = 0)
+  WheelPair<double> rpm;         // 60 Δn_j / (CPR_w T)
+  WheelPair<double> distance_m;  // d_j = R Δφ_j (nominal R)
+  double dd_m = 0.0;             // Δd = (d_L + d_R)/2
+  double dh_rad = 0.0;           // Δh = (d_R − d_L)/L
+  Twist2 twist;                  // measured (v, ω) = (Δd/T, Δh/T)
 };
 
 class DisplacementReader {

@@ -110,6 +110,31 @@ Planner::Segment Planner::MakeLine(const Pose2& from, double direction, double d
   return s;
 }
 
+bool Planner::GhostMoving() const {
+  return reference_.track &&
+         (std::abs(reference_.twist.v) > kStill || std::abs(reference_.twist.w) > kStill);
+}
+
+Planner::Segment Planner::MakeStop() const {
+  // Ramps v and ω to rest along the present motion; anchored where it starts.
+  Segment s;
+  s.kind = SegmentKind::kVelocity;
+  s.v_ramp = RampProfile(reference_.twist.v, 0.0, ramps_.accel_mps2);
+  s.w_ramp = RampProfile(reference_.twist.w, 0.0, ramps_.turn_accel_radps2);
+  s.speed = -1.0;  // marks a ramp to rest (it ends)
+  return s;
+}
+
+Planner::Segment Planner::MakeChapterPoints(double direction, double speed) const {
+  Segment s;
+  s.kind = SegmentKind::kChapterPoints;
+  s.direction = direction;
+  s.cos_dir = std::cos(direction);
+  s.sin_dir = std::sin(direction);
+  s.speed = speed;
+  return s;
+}
+
 Planner::Segment Planner::Aimed(Segment s, double x_m, double y_m) {
   s.aim = true;
   s.goal_x = x_m;
@@ -202,8 +227,7 @@ void Planner::StartVelocity(const Pose2& estimate, double t_s) {
                                                                    : command_.angle_rad)
                                   : estimate.h;
   const double theta_v = WrapAngle(psi - estimate.h);
-  const bool moving = reference_.track && (std::abs(reference_.twist.v) > kStill ||
-                                           std::abs(reference_.twist.w) > kStill);
+  const bool moving = GhostMoving();
   const double v0 = reference_.track ? reference_.twist.v : 0.0;
   const double w0 = reference_.track ? reference_.twist.w : 0.0;
   const bool turn_first = set_velocity && std::abs(theta_v) > planner_.turn_in_place_threshold_rad;
@@ -213,22 +237,10 @@ void Planner::StartVelocity(const Pose2& estimate, double t_s) {
   if (planner_.mode == PlannerMode::kChapter && set_velocity && w_f == 0.0) {
     // The chapter's virtual points along ψ at the commanded speed (MATH.md §9).
     if (turn_first) PushSegment(MakeTurn(estimate, psi));
-    Segment points;
-    points.kind = SegmentKind::kChapterPoints;
-    points.direction = psi;
-    points.cos_dir = std::cos(psi);
-    points.sin_dir = std::sin(psi);
-    points.speed = v_f;
-    PushSegment(points);
+    PushSegment(MakeChapterPoints(psi, v_f));
   } else {
     if (turn_first && moving) {  // come to rest along the present motion, then turn
-      Segment stop;
-      stop.kind = SegmentKind::kVelocity;
-      stop.anchor = estimate;
-      stop.v_ramp = RampProfile(v0, 0.0, ramps_.accel_mps2);
-      stop.w_ramp = RampProfile(w0, 0.0, ramps_.turn_accel_radps2);
-      stop.speed = -1.0;
-      PushSegment(stop);
+      PushSegment(MakeStop());
     }
     if (turn_first) PushSegment(MakeTurn(estimate, psi));
     Segment go;
@@ -237,7 +249,7 @@ void Planner::StartVelocity(const Pose2& estimate, double t_s) {
     go.direction = go.anchor.h;
     go.cos_dir = std::cos(go.direction);
     go.sin_dir = std::sin(go.direction);
-    go.v_ramp = RampProfile(turn_first ? 0.0 : (set_velocity ? v0 : v0), v_f, ramps_.accel_mps2);
+    go.v_ramp = RampProfile(turn_first ? 0.0 : v0, v_f, ramps_.accel_mps2);
     go.w_ramp = RampProfile(turn_first ? 0.0 : w0, w_f, ramps_.turn_accel_radps2);
     go.speed = 0.0;
     PushSegment(go);
@@ -254,8 +266,7 @@ void Planner::StartLeg(int index, const Pose2& from, double t_s) {
   const double distance = std::hypot(dx, dy);
   const double psi = distance > 1e-9 ? std::atan2(dy, dx) : from.h;
   const double theta_v = WrapAngle(psi - from.h);
-  const bool moving = reference_.track && (std::abs(reference_.twist.v) > kStill ||
-                                           std::abs(reference_.twist.w) > kStill);
+  const bool moving = GhostMoving();
 
   target_.active = true;
   target_.index = index;
@@ -273,13 +284,7 @@ void Planner::StartLeg(int index, const Pose2& from, double t_s) {
     if (std::abs(theta_v) > planner_.turn_in_place_threshold_rad) {
       PushSegment(Aimed(MakeTurn(from, psi), goal.x_m, goal.y_m));
     }
-    Segment points;
-    points.kind = SegmentKind::kChapterPoints;
-    points.direction = psi;
-    points.cos_dir = std::cos(psi);
-    points.sin_dir = std::sin(psi);
-    points.speed = planner_.speed_mps;
-    PushSegment(points);
+    PushSegment(MakeChapterPoints(psi, planner_.speed_mps));
   } else {
     // Ghost mode (MATH.md §10 P2): an in-place heading trapezoid, a line
     // trapezoid that reaches the target with v_r = 0 exactly, and the final
@@ -289,13 +294,7 @@ void Planner::StartLeg(int index, const Pose2& from, double t_s) {
         std::abs(reference_.twist.w) <= kStill) {
       v0 = std::max(0.0, reference_.twist.v);  // keep v_r continuous
     } else if (moving) {
-      Segment stop;
-      stop.kind = SegmentKind::kVelocity;
-      stop.anchor = from;
-      stop.v_ramp = RampProfile(reference_.twist.v, 0.0, ramps_.accel_mps2);
-      stop.w_ramp = RampProfile(reference_.twist.w, 0.0, ramps_.turn_accel_radps2);
-      stop.speed = -1.0;
-      PushSegment(stop);
+      PushSegment(MakeStop());
     }
     if (v0 == 0.0 && distance > 1e-9 && std::abs(theta_v) > supervisor_.heading_tolerance_rad) {
       PushSegment(Aimed(MakeTurn(from, psi), goal.x_m, goal.y_m));

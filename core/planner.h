@@ -160,6 +160,9 @@ class Planner {
   double SegmentDuration(const Segment& s) const;
   Segment MakeTurn(const Pose2& at, double goal_h) const;
   Segment MakeLine(const Pose2& from, double direction, double distance, double v0) const;
+  Segment MakeStop() const;  // to rest from the ghost's present (v_r, ω_r)
+  Segment MakeChapterPoints(double direction, double speed) const;
+  bool GhostMoving() const;
 
   // Parameters (constant after construction).
   PlannerParams planner_;

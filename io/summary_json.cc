@@ -18,8 +18,10 @@ nlohmann::ordered_json SummaryToJson(const RunSummary& s) {
   j["ekf_max_error_blackout_m"] = s.ekf_max_error_blackout_m;
   j["ekf_nees_mean"] = s.ekf_nees_mean ? nlohmann::ordered_json(*s.ekf_nees_mean) : nullptr;
   j["ekf_final_position_sigma_m"] = s.final_position_sigma_m;
-  j["ekf_final_bias"] = {{"a_l", s.final_bias[0]}, {"a_r", s.final_bias[1]}, {"g_track", s.final_bias[2]}};
-  j["ekf_final_bias_sigma"] = {{"a_l", s.final_bias_sigma[0]}, {"a_r", s.final_bias_sigma[1]},
+  j["ekf_final_bias"] = {
+      {"a_l", s.final_bias[0]}, {"a_r", s.final_bias[1]}, {"g_track", s.final_bias[2]}};
+  j["ekf_final_bias_sigma"] = {{"a_l", s.final_bias_sigma[0]},
+                               {"a_r", s.final_bias_sigma[1]},
                                {"g_track", s.final_bias_sigma[2]}};
   j["vision_accepted"] = s.vision_accepted;
   j["vision_rejected"] = s.vision_rejected;

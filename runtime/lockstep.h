@@ -4,8 +4,8 @@
 // supervisor.period, on one integer grid of physics steps.
 #pragma once
 
-#include <cstdint>
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -46,13 +46,13 @@ struct RunSummary {
   double ekf_rmse_xy_m = 0.0;
   double ekf_rmse_h_rad = 0.0;
   double ekf_max_error_xy_m = 0.0;
-  double ekf_max_error_blackout_m = 0.0;  // within vision_blackout events (+ 0.1 s)
-  std::optional<double> ekf_nees_mean;    // mean NEES of the pose (MATH.md §7)
-  std::array<double, 3> final_bias{};     // a_L, a_R, g at the end
-  double final_position_sigma_m = 0.0;    // √(P_xx + P_yy) at the end
+  double ekf_max_error_blackout_m = 0.0;     // within vision_blackout events (+ 0.1 s)
+  std::optional<double> ekf_nees_mean;       // mean NEES of the pose (MATH.md §7)
+  std::array<double, 3> final_bias{};        // a_L, a_R, g at the end
+  double final_position_sigma_m = 0.0;       // √(P_xx + P_yy) at the end
   std::array<double, 3> final_bias_sigma{};  // σ of a_L, a_R, g at the end
-  std::int64_t vision_accepted = 0;       // fixes fused (incl. (re)initialisations)
-  std::int64_t vision_rejected = 0;       // gated out, too old, from the future, non-finite
+  std::int64_t vision_accepted = 0;          // fixes fused (incl. (re)initialisations)
+  std::int64_t vision_rejected = 0;          // gated out, too old, from the future, non-finite
   std::int64_t vision_reinitialized = 0;
   std::int64_t camera_captured = 0, camera_dropped = 0, camera_delivered = 0;
   // Run.

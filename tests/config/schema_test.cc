@@ -66,11 +66,21 @@ TEST(Schema, SectionsFollowDesign) {
 
 // The keys in effect in this version (issue 2), as listed in the brief.
 TEST(Schema, KeysInEffectAreThoseOfIssues2And3) {
-  std::set<std::string> expected = {
-      "robot.wheel_radius",   "robot.track_width", "controller.period", "controller.law",
-      "controller.gains",     "controller.kx",     "controller.ky",     "controller.kh",
-      "runtime.physics_rate", "plant.model",       "plant.initial_pose", "motor.gear_ratio",
-      "plant.wheel_radius_scale", "plant.track_width_scale", "plant.wheel_slip_sigma"};
+  std::set<std::string> expected = {"robot.wheel_radius",
+                                    "robot.track_width",
+                                    "controller.period",
+                                    "controller.law",
+                                    "controller.gains",
+                                    "controller.kx",
+                                    "controller.ky",
+                                    "controller.kh",
+                                    "runtime.physics_rate",
+                                    "plant.model",
+                                    "plant.initial_pose",
+                                    "motor.gear_ratio",
+                                    "plant.wheel_radius_scale",
+                                    "plant.track_width_scale",
+                                    "plant.wheel_slip_sigma"};
   std::set<std::string> actual;
   for (const KeySpec& key : Schema()) {
     const std::string path(key.path);

@@ -61,7 +61,7 @@ struct Loop {
   ControlCycle cycle;
   double cpr;
   Pose2 pose;
-  Pose2 truth_at_cycle;  // the true pose the last cycle's encoders saw
+  Pose2 truth_at_cycle;            // the true pose the last cycle's encoders saw
   std::span<const PoseFix> fixes;  // camera fixes handed to the next cycles
   WheelPair<double> wheel_angle;
   double t = 0.0;
@@ -107,7 +107,7 @@ TEST(ControlCycleTest, NoHeapAllocationInAnyCommandOrCycle) {
       const int kind = k_total % 7;
       fix[0] = {t - (kind == 1 ? 0.1 : 0.0), loop.pose};
       fix[1] = {kind == 3 ? t - 100.0 : t + 1.0, {loop.pose.x + 1.0, loop.pose.y, loop.pose.h}};
-      loop.fixes = kind == 0 || kind == 1 ? std::span<const PoseFix>(fix, 1)
+      loop.fixes = kind == 0 || kind == 1   ? std::span<const PoseFix>(fix, 1)
                    : kind == 3 || kind == 5 ? std::span<const PoseFix>(fix, 2)
                                             : std::span<const PoseFix>{};
       loop.Tick({}, false, &d);

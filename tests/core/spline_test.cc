@@ -18,8 +18,8 @@ namespace diffctl {
 namespace {
 
 using test::AngleNear;
-using test::Near;
 using test::Circle;
+using test::Near;
 using test::P;
 
 // The figure-eight c(t) = (sin t, sin t cos t), t in [0, 2π): ~2 m × 1 m, crossing at 0.

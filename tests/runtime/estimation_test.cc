@@ -34,11 +34,12 @@ class Recorder : public CycleSink {
     const double c02 = p_xy * p_yh - p_xh * p_yy, c11 = p_xx * p_hh - p_xh * p_xh;
     const double c12 = p_xh * p_xy - p_xx * p_yh, c22 = p_xx * p_yy - p_xy * p_xy;
     const double det = p_xx * c00 + p_xy * c01 + p_xh * c02;
-    const double nees = (ex * (c00 * ex + c01 * ey + c02 * eh) + ey * (c01 * ex + c11 * ey + c12 * eh) +
-                         eh * (c02 * ex + c12 * ey + c22 * eh)) /
-                        det;
-    samples.push_back({r.t_s, nees, std::hypot(ex, ey), eh, r.nis, p_xx + p_yy, r.fixes_fused,
-                       r.fixes_rejected});
+    const double nees =
+        (ex * (c00 * ex + c01 * ey + c02 * eh) + ey * (c01 * ex + c11 * ey + c12 * eh) +
+         eh * (c02 * ex + c12 * ey + c22 * eh)) /
+        det;
+    samples.push_back(
+        {r.t_s, nees, std::hypot(ex, ey), eh, r.nis, p_xx + p_yy, r.fixes_fused, r.fixes_rejected});
   }
   std::vector<Sample> samples;
 };
@@ -185,7 +186,9 @@ TEST(EstimationTest, BlackoutGrowsTheCovarianceAndTheFirstFixIsAccepted) {
       first_after = true;
       first_accepted = x.fused > 0;
     }
-    if (x.t > 3.1 && x.t < 6.0) EXPECT_EQ(x.fused + x.rejected, 0) << x.t;  // blind
+    if (x.t > 3.1 && x.t < 6.0) {
+      EXPECT_EQ(x.fused + x.rejected, 0) << x.t;  // blind
+    }
   }
   EXPECT_GT(p_end, 4.0 * p_start);  // the variance grows with odometry alone
   EXPECT_TRUE(first_after);
