@@ -72,6 +72,13 @@ void Camera::InjectOutlier(const std::array<double, 3>& offset) {
 
 void Camera::Step(double t_s, const Pose2& truth) {
   if (!spec_.enabled || !std::isfinite(t_s)) return;
+  // The pose of the previous step, to interpolate the truth at the grid time.
+  const bool had_previous = has_previous_;
+  const double t_previous = previous_t_s_;
+  const Pose2 previous = previous_pose_;
+  has_previous_ = true;
+  previous_t_s_ = t_s;
+  previous_pose_ = truth;
   // Latest grid point reached: k = floor((t + 1 ns)·rate).
   const double k_real = std::floor((t_s + kTimeEps_s) * spec_.rate_hz);
   if (k_real < static_cast<double>(next_k_) || k_real > 9.0e18) return;
@@ -95,10 +102,18 @@ void Camera::Step(double t_s, const Pose2& truth) {
     return;
   }
 
+  // The truth at the grid time itself, linear between the two physics steps
+  // around it (without it the frame would lag its stamp by up to one step).
+  Pose2 at = truth;
+  if (had_previous && t_capture > t_previous && t_capture < t_s) {
+    const double a = (t_capture - t_previous) / (t_s - t_previous);
+    at = {previous.x + a * (truth.x - previous.x), previous.y + a * (truth.y - previous.y),
+          previous.h + a * WrapAngle(truth.h - previous.h)};
+  }
   Frame frame;
   frame.sample.t_capture_s = t_capture;
-  frame.sample.pose = {truth.x + spec_.sigma_xy_m * n_x, truth.y + spec_.sigma_xy_m * n_y,
-                       truth.h + spec_.sigma_h_rad * n_h};
+  frame.sample.pose = {at.x + spec_.sigma_xy_m * n_x, at.y + spec_.sigma_xy_m * n_y,
+                       at.h + spec_.sigma_h_rad * n_h};
   if (outlier_pending_) {
     frame.sample.pose.x += outlier_[0];
     frame.sample.pose.y += outlier_[1];

@@ -66,8 +66,9 @@ class Camera {
   /// with probability 1 − drop_probability and queued for delivery at
   /// t_k + latency_s. At most one frame per call: if several grid points were
   /// passed (a camera faster than the physics), the frame takes the latest.
-  /// The stamp is the grid time while the pose is that of t_s, up to one
-  /// physics step later (≤ 0.3 mm at 0.3 m/s and 1 kHz).
+  /// The pose is the truth at the grid time t_k, interpolated linearly
+  /// between the previous call's pose and this one (exact for straight
+  /// motion; a kidnap between the two calls gives one frame in between).
   void Step(double t_s, const Pose2& truth);
 
   /// The oldest queued frame whose delivery time t_capture + latency is
@@ -96,6 +97,9 @@ class Camera {
   const VisionSpec& spec() const { return spec_; }
 
  private:
+  bool has_previous_ = false;  // the pose of the previous Step, to interpolate at the grid
+  double previous_t_s_ = 0.0;
+  Pose2 previous_pose_;
   struct Frame {
     CameraSample sample;
     double t_deliver_s = 0.0;

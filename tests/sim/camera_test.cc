@@ -349,3 +349,32 @@ TEST(Camera, RejectsBadSpecs) {
 
 }  // namespace
 }  // namespace diffctl
+
+namespace diffctl {
+namespace {
+
+TEST(CameraInterpolation, PoseIsTheTruthAtTheGridTime) {
+  // A noise-free camera at 30 Hz watching a robot moving at 1 m/s along x,
+  // stepped at 1 kHz: grid times k/30 fall between physics steps, and each
+  // frame must show x = t_capture exactly (linear motion interpolates exactly).
+  VisionSpec spec;
+  spec.rate_hz = 30.0;
+  spec.sigma_xy_m = 0.0;
+  spec.sigma_h_rad = 0.0;
+  Camera camera(spec, 1);
+  int frames = 0;
+  for (int n = 0; n <= 1000; ++n) {
+    const double t = n / 1000.0;
+    camera.Step(t, {t, 0.5, 0.2});
+    CameraSample s;
+    while (camera.Pop(t, &s)) {
+      EXPECT_NEAR(s.pose.x, s.t_capture_s, 1e-12);
+      EXPECT_NEAR(s.pose.y, 0.5, 1e-15);
+      ++frames;
+    }
+  }
+  EXPECT_EQ(frames, 31);  // k = 0 … 30 in [0, 1] s
+}
+
+}  // namespace
+}  // namespace diffctl
