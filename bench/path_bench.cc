@@ -62,16 +62,21 @@ void BM_SplineFit(benchmark::State& state) {
 }
 BENCHMARK(BM_SplineFit)->Arg(300)->Arg(10000);
 
+// The speed limits of robot R0 (MATH.md §10) at 0.5 m/s.
+PathSpeedLimits R0Limits() {
+  return {.v_mps = 0.5,
+          .accel_mps2 = 4.0,
+          .w_max_radps = 6.0,
+          .angular_accel_max_radps2 = 53.0,
+          .wheel_speed_max_mps = 0.9,
+          .track_width_m = 0.15};
+}
+
 void BM_ProfileBuild(benchmark::State& state) {
   PathSpline spline(1000);
   if (!spline.Fit(FigureEight(300))) state.SkipWithError("fit failed");
   PathSpeedProfile profile(PathSpeedProfile::kSamplesPerSegment * 1000 + 1);
-  const PathSpeedLimits limits{.v_mps = 0.5,
-                               .accel_mps2 = 4.0,
-                               .w_max_radps = 6.0,
-                               .angular_accel_max_radps2 = 53.0,
-                               .wheel_speed_max_mps = 0.9,
-                               .track_width_m = 0.15};
+  const PathSpeedLimits limits = R0Limits();
   for (auto _ : state) benchmark::DoNotOptimize(profile.Build(spline, limits));
   state.SetItemsProcessed(state.iterations() * profile.size());  // samples per second
 }
@@ -81,12 +86,7 @@ void BM_ProfileSpeedAt(benchmark::State& state) {
   PathSpline spline(1000);
   if (!spline.Fit(FigureEight(300))) state.SkipWithError("fit failed");
   PathSpeedProfile profile(PathSpeedProfile::kSamplesPerSegment * 1000 + 1);
-  const PathSpeedLimits limits{.v_mps = 0.5,
-                               .accel_mps2 = 4.0,
-                               .w_max_radps = 6.0,
-                               .angular_accel_max_radps2 = 53.0,
-                               .wheel_speed_max_mps = 0.9,
-                               .track_width_m = 0.15};
+  const PathSpeedLimits limits = R0Limits();
   if (!profile.Build(spline, limits)) state.SkipWithError("build failed");
   int hint = 0;
   double s = 0.0;

@@ -19,6 +19,7 @@ namespace {
 
 using test::Near;
 using test::P;
+using test::RandomPath;
 
 // Limits where only v and A bind (the others far above anything reached).
 PathSpeedLimits Loose(double v, double a) {
@@ -28,19 +29,6 @@ PathSpeedLimits Loose(double v, double a) {
           .angular_accel_max_radps2 = 1e9,
           .wheel_speed_max_mps = 1e9,
           .track_width_m = 0.1};
-}
-
-std::vector<Waypoint> RandomPath(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> step(0.05, 0.3), turn(-1.0, 1.0);
-  std::vector<Waypoint> pts{P(0.0, 0.0)};
-  double h = 0.0;
-  for (int i = 1; i < n; ++i) {
-    h += turn(rng);
-    const double d = step(rng);
-    pts.push_back(P(pts.back().x_m + d * std::cos(h), pts.back().y_m + d * std::sin(h)));
-  }
-  return pts;
 }
 
 TEST(PathSpeedProfileTest, StraightPathIsTheExactTrapezoid) {

@@ -30,6 +30,14 @@ Command SetPoint(double x, double y) {
   return c;
 }
 
+Command SetVelocity(double v, double angle) {
+  Command c;
+  c.type = CommandType::kSetVelocity;
+  c.v_mps = v;
+  c.angle_rad = angle;
+  return c;
+}
+
 // Steps the planner with the robot sitting exactly on the reference (an ideal
 // follower) and calls `f(t, reference)` each tick.
 template <typename F>
@@ -175,10 +183,7 @@ TEST(PlannerTest, SetVelocityRampsAndKeepsDirection) {
   Params p = TestParams(0.01);
   const PlannerRamps ramps = ResolvePlannerRamps(p);
   Planner planner(p);
-  Command c;
-  c.type = CommandType::kSetVelocity;
-  c.v_mps = 0.2;
-  c.angle_rad = 0.3;  // world frame, |θ_v| = 0.3 ≤ 0.5: no turn in place
+  Command c = SetVelocity(0.2, 0.3);  // world frame, |θ_v| = 0.3 ≤ 0.5: no turn in place
   ASSERT_TRUE(planner.Accept(c, {0.0, 0.0, 0.0}, 0.0));
   // v reaches 0.2 m/s after 0.2/A_r = 0.8 s; after that the ghost moves along
   // 0.3 rad at 0.2 m/s: at t = 5 s it has travelled 0.2·5 − 0.2²/(2A_r).
@@ -195,10 +200,7 @@ TEST(PlannerTest, SetVelocityRampsAndKeepsDirection) {
 TEST(PlannerTest, SetVelocityWithALargeTurnStopsTurnsAndGoes) {
   Params p = TestParams(0.01);
   Planner planner(p);
-  Command c;
-  c.type = CommandType::kSetVelocity;
-  c.v_mps = 0.2;
-  c.angle_rad = 0.0;
+  Command c = SetVelocity(0.2, 0.0);
   ASSERT_TRUE(planner.Accept(c, {0.0, 0.0, 0.0}, 0.0));
   RunIdeal(&planner, 0.0, 3.0, p.controller.period_s, [](double, const Reference&) {});
   c.angle_rad = 1.3;  // > turn_in_place_threshold: stop, turn, go
@@ -219,10 +221,7 @@ TEST(PlannerTest, SetVelocityWithALargeTurnStopsTurnsAndGoes) {
 TEST(PlannerTest, SetPointWhileMovingElsewhereStopsThenReachesTheTarget) {
   Params p = TestParams(0.01);
   Planner planner(p);
-  Command c;
-  c.type = CommandType::kSetVelocity;
-  c.v_mps = 0.3;
-  c.angle_rad = 0.0;
+  Command c = SetVelocity(0.3, 0.0);
   c.has_w = true;
   c.w_radps = 0.4;  // on an arc, so the stop also turns the ghost a little
   ASSERT_TRUE(planner.Accept(c, {}, 0.0));
@@ -265,10 +264,7 @@ TEST(PlannerTest, HaltBypassesTheLaw) {
 TEST(PlannerTest, LeashStopsTheGhostWhenTheRobotDoesNotFollow) {
   Params p = TestParams(0.01);
   Planner planner(p);
-  Command c;
-  c.type = CommandType::kSetVelocity;
-  c.v_mps = 0.3;
-  c.angle_rad = 0.0;
+  Command c = SetVelocity(0.3, 0.0);
   ASSERT_TRUE(planner.Accept(c, {}, 0.0));
   // The robot stays at the origin (a blocked robot): the ghost slows from
   // x_e = x_l and stands still by x_e = 2 x_l (MATH.md §3), plus the slew of

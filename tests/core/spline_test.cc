@@ -21,6 +21,7 @@ using test::AngleNear;
 using test::Circle;
 using test::Near;
 using test::P;
+using test::RandomPath;
 
 // The figure-eight c(t) = (sin t, sin t cos t), t in [0, 2π): ~2 m × 1 m, crossing at 0.
 struct FigureEight {
@@ -65,20 +66,6 @@ std::vector<Waypoint> FigureEightPoints(const ArcTable& table, double spacing) {
     pts.push_back(P(FigureEight::X(t), FigureEight::Y(t)));
   }
   pts.push_back(pts.front());
-  return pts;
-}
-
-// Seeded random open path: steps of 0.05–0.3 m, turns up to ±1 rad.
-std::vector<Waypoint> RandomPath(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> step(0.05, 0.3), turn(-1.0, 1.0);
-  std::vector<Waypoint> pts{P(0.0, 0.0)};
-  double h = 0.0;
-  for (int i = 1; i < n; ++i) {
-    h += turn(rng);
-    const double d = step(rng);
-    pts.push_back(P(pts.back().x_m + d * std::cos(h), pts.back().y_m + d * std::sin(h)));
-  }
   return pts;
 }
 

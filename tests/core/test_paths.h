@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "core/commands.h"
@@ -35,6 +36,21 @@ inline std::vector<Waypoint> Circle(int n, double r, bool close, double cx = 0.0
 inline std::vector<Waypoint> CircleFromOrigin(int n, double r) {
   std::vector<Waypoint> pts = Circle(n, r, /*close=*/true, 0.0, r, -kPi / 2);
   pts.front() = pts.back() = P(0.0, 0.0);  // exactly at the origin
+  return pts;
+}
+
+/// Seeded random open path from the origin: n points, steps of 0.05–0.3 m,
+/// turns of up to ±1 rad between steps.
+inline std::vector<Waypoint> RandomPath(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> step(0.05, 0.3), turn(-1.0, 1.0);
+  std::vector<Waypoint> pts{P(0.0, 0.0)};
+  double h = 0.0;
+  for (int i = 1; i < n; ++i) {
+    h += turn(rng);
+    const double d = step(rng);
+    pts.push_back(P(pts.back().x_m + d * std::cos(h), pts.back().y_m + d * std::sin(h)));
+  }
   return pts;
 }
 
