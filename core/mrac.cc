@@ -20,7 +20,7 @@ void Require(bool ok, const char* what) {
 
 }  // namespace
 
-MracTheta NominalMracTheta(const RobotParams& robot, const MotorParams& motor) {
+MracTheta MracThetaFromModel(const RobotParams& robot, const MotorParams& motor) {
   const double R = robot.wheel_radius_m;
   const double L = robot.track_width_m;
   const double N = motor.gear_ratio;
@@ -46,7 +46,7 @@ MracParams MakeMracParams(const RobotParams& robot, const MotorParams& motor,
   p.epsilon = controller.epsilon;
   p.normalisation_time_s = 0.2;  // τ_n, MATH.md §10 P6
   p.adaptive = controller.adaptive;
-  p.theta_nominal = NominalMracTheta(robot, motor);
+  p.theta_nominal = MracThetaFromModel(robot, motor);
   p.geometry = robot.geometry();
   p.motor = motor;
   // Default box: [0.25, 4]× for the inertias, [0, 4]× for the dampings (MATH.md §5).

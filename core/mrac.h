@@ -29,7 +29,7 @@ using MracTheta = std::array<double, 4>;
 ///   θ₁ = m_e = m + 2J_w/R²,            θ₂ = d_v + 2(b_e + b_w)/R²,
 ///   θ₃ = I_e = I + J_w L²/(2R²),       θ₄ = d_ω + (b_e + b_w)L²/(2R²),
 /// with the back-EMF damping b_e = ηN²k_M k_E/R_a per wheel.
-MracTheta NominalMracTheta(const RobotParams& robot, const MotorParams& motor);
+MracTheta MracThetaFromModel(const RobotParams& robot, const MotorParams& motor);
 
 /// Everything the inner loop needs, resolved once at configuration time.
 struct MracParams {
@@ -51,7 +51,7 @@ struct MracParams {
 
 /// Resolves MracParams from the configuration: T_c, a_m, K_v, K_ω, ε and
 /// `adaptive` from `controller`; A_v, A_ω from `limits` (accel_max,
-/// angular_accel_max); θ nominal from NominalMracTheta; the box from
+/// angular_accel_max); θ nominal from MracThetaFromModel; the box from
 /// theta_min/theta_max or, when nullopt, [0.25, 4]×nominal for θ₁, θ₃ and
 /// [0, 4]×nominal for θ₂, θ₄ (MATH.md §5 "Bounds"); τ_n = 0.2 s (P6).
 /// Throws std::invalid_argument (configuration time only) when a value is not

@@ -168,7 +168,7 @@ RunResult RunLoop(const MracParams& p, const MracTheta& star, double t_end, doub
 TEST(MracTest, NominalThetaOfR0AndDefaults) {
   R0 r = MakeR0();
   // R0: (1.5, 13.333, 0.006, 0.075), derived in the header comment. Arithmetic: 1e−12 rel.
-  const MracTheta th = NominalMracTheta(r.robot, r.motor);
+  const MracTheta th = MracThetaFromModel(r.robot, r.motor);
   EXPECT_TRUE(Near(th[0], 1.5, {.rel = 1e-12}));
   EXPECT_TRUE(Near(th[1], 40.0 / 3.0, {.rel = 1e-12}));
   EXPECT_TRUE(Near(th[2], 6e-3, {.rel = 1e-12}));
@@ -177,7 +177,7 @@ TEST(MracTest, NominalThetaOfR0AndDefaults) {
   // θ₁ = 0.6 + 2·2e−6/0.025² = 0.6064; θ₂ = 0.2 + 2·b_e/0.025² = 0.206190;
   // θ₃ = 6e−4 + 2e−6·0.07²/(2·0.025²) = 6.0784e−4; θ₄ = 2e−4 + b_e·0.07²/(2·0.025²) = 2.07583e−4.
   const double b_e = 3.71 * 3.71 * 2.0534e-3 * 2.0534e-3 / 30.0;
-  const MracTheta d = NominalMracTheta(RobotParams{}, MotorParams{});
+  const MracTheta d = MracThetaFromModel(RobotParams{}, MotorParams{});
   EXPECT_TRUE(Near(b_e, 1.93e-6, {.abs = 0.005e-6}));  // MATH.md's 3 digits
   EXPECT_TRUE(Near(d[0], 0.6064, {.rel = 1e-12}));
   EXPECT_TRUE(Near(d[1], 0.2 + 2.0 * b_e / 6.25e-4, {.rel = 1e-12}));
