@@ -99,6 +99,9 @@ DynamicPlant::DynamicPlant(const Pose2& initial, double dt_s, const RobotParams&
   r_l_ = spec.wheel_radius_scale[0] * robot.wheel_radius_m;
   r_r_ = spec.wheel_radius_scale[1] * robot.wheel_radius_m;
   track_ = spec.track_width_scale * robot.track_width_m;
+  inv_r_l_ = 1.0 / r_l_;
+  inv_r_r_ = 1.0 / r_r_;
+  inv_ra_ = 1.0 / motor.resistance_ohm;
   const double jw = robot.wheel_inertia_kgm2;
   const double inv_l2 = 1.0 / (r_l_ * r_l_), inv_r2 = 1.0 / (r_r_ * r_r_);
   const double half = 0.5 * track_;
@@ -210,8 +213,8 @@ DynamicPlant::State DynamicPlant::Rates(const State& s, double c, double sn, dou
   State d;
   // Wheel rates from the twist on the true geometry (no lateral slip).
   const double half = 0.5 * track_;
-  const double w_l = blocked_.left ? 0.0 : (s.v - half * s.w) / r_l_;
-  const double w_r = blocked_.right ? 0.0 : (s.v + half * s.w) / r_r_;
+  const double w_l = blocked_.left ? 0.0 : (s.v - half * s.w) * inv_r_l_;
+  const double w_r = blocked_.right ? 0.0 : (s.v + half * s.w) * inv_r_r_;
   // Armature currents, MATH.md §4 (sim/dc_motor.h).
   if (inductive_) {
     d.i_l = CurrentDerivative(volt_.left, s.i_l, w_l, motor_, limited);
@@ -219,8 +222,9 @@ DynamicPlant::State DynamicPlant::Rates(const State& s, double c, double sn, dou
     *i_l = s.i_l;
     *i_r = s.i_r;
   } else {
-    const MotorCurrent cl = QuasiStaticCurrent(volt_.left, w_l, motor_);
-    const MotorCurrent cr = QuasiStaticCurrent(volt_.right, w_r, motor_);
+    // i = clip((V − k_E N ω)/R_a), as QuasiStaticCurrent, without the division.
+    const MotorCurrent cl = LimitCurrent((volt_.left - BackEmf(w_l, motor_)) * inv_ra_, motor_);
+    const MotorCurrent cr = LimitCurrent((volt_.right - BackEmf(w_r, motor_)) * inv_ra_, motor_);
     *i_l = cl.current_A;
     *i_r = cr.current_A;
     *limited = *limited || cl.limited || cr.limited;
@@ -228,7 +232,7 @@ DynamicPlant::State DynamicPlant::Rates(const State& s, double c, double sn, dou
   const double tau_l = WheelTorque(*i_l, w_l, motor_);
   const double tau_r = WheelTorque(*i_r, w_r, motor_);
   // Generalised forces Q = Σ τ_j c_jᵀ + push along the heading − damping.
-  const double f_l = tau_l / r_l_, f_r = tau_r / r_r_;
+  const double f_l = tau_l * inv_r_l_, f_r = tau_r * inv_r_r_;
   const double q_v = f_l + f_r + push_[0] * c + push_[1] * sn - d_v_ * s.v;
   const double q_w = half * (f_r - f_l) - d_w_ * s.w;
   // u̇ = A Q (A = M⁻¹, projected when a wheel is held).

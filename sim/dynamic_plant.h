@@ -161,6 +161,8 @@ class DynamicPlant {
   double dt_s_;
   MotorParams motor_;
   double r_l_, r_r_, track_;
+  double inv_r_l_, inv_r_r_;  // 1/R_j [1/m]
+  double inv_ra_;             // 1/R_a [1/Ω]
   double m11_, m22_, m12_;
   double d_v_, d_w_;
   bool inductive_ = false;  // L_a > 0: currents are states
