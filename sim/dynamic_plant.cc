@@ -1,5 +1,7 @@
 #include "sim/dynamic_plant.h"
 
+#include "core/mrac.h"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -45,30 +47,19 @@ inline void Rotate(double c0, double s0, double d, double* c, double* s) {
   *s = s0 * cd + c0 * sd;
 }
 
-std::array<double, 4> Theta(double m, double inertia, double radius, double track,
-                            const RobotParams& robot, const MotorParams& motor) {
-  // MATH.md §5 with g = 1; b = b_e + b_w per wheel.
-  const double jw = robot.wheel_inertia_kgm2;
-  const double b = BackEmfDamping(motor) + motor.viscous_friction_Nms;
-  const double r2 = radius * radius;
-  const double l2 = track * track;
-  return {m + 2.0 * jw / r2, robot.linear_damping_Nspm + 2.0 * b / r2,
-          inertia + jw * l2 / (2.0 * r2), robot.angular_damping_Nms + b * l2 / (2.0 * r2)};
-}
-
 }  // namespace
 
 std::array<double, 4> TrueMracTheta(const RobotParams& robot, const MotorParams& motor,
                                     const PlantSpec& spec) {
-  const double radius =
+  // MATH.md §5's θ* (core/mrac.h) of the true robot: scaled mass, inertia and
+  // track, and the mean of the two true radii.
+  RobotParams truth = robot;
+  truth.mass_kg = spec.mass_scale * robot.mass_kg;
+  truth.inertia_kgm2 = spec.inertia_scale * robot.inertia_kgm2;
+  truth.wheel_radius_m =
       0.5 * (spec.wheel_radius_scale[0] + spec.wheel_radius_scale[1]) * robot.wheel_radius_m;
-  return Theta(spec.mass_scale * robot.mass_kg, spec.inertia_scale * robot.inertia_kgm2, radius,
-               spec.track_width_scale * robot.track_width_m, robot, motor);
-}
-
-std::array<double, 4> NominalMracTheta(const RobotParams& robot, const MotorParams& motor) {
-  return Theta(robot.mass_kg, robot.inertia_kgm2, robot.wheel_radius_m, robot.track_width_m, robot,
-               motor);
+  truth.track_width_m = spec.track_width_scale * robot.track_width_m;
+  return MracThetaFromModel(truth, motor);
 }
 
 DynamicPlant::DynamicPlant(const Pose2& initial, double dt_s, const RobotParams& robot,

@@ -78,8 +78,7 @@ namespace diffctl {
 std::array<double, 4> TrueMracTheta(const RobotParams& robot, const MotorParams& motor,
                                     const PlantSpec& spec);
 
-/// The same θ* for the model robot (unit scales): what θ̂(0) = nominal means.
-std::array<double, 4> NominalMracTheta(const RobotParams& robot, const MotorParams& motor);
+// The same θ* of the model robot (unit scales) is core/mrac.h's MracThetaFromModel.
 
 class DynamicPlant {
  public:

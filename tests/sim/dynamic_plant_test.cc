@@ -8,6 +8,8 @@
 //   pure rotation (V_R = −V_L = V): I_e ω̇ = aVL/R − (d_ω + b_e L²/(2R²)) ω.
 #include "sim/dynamic_plant.h"
 
+#include "core/mrac.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -55,7 +57,7 @@ TEST(DynamicPlant, EffectiveMassAndInertiaAreMathMdReducedForm) {
   EXPECT_TRUE(Near(plant.effective_inertia_kgm2(), 6.0784e-4, {.rel = 1e-14}));
   EXPECT_EQ(plant.mass_coupling_kgm(), 0.0);  // equal radii: diagonal
   // θ* (MATH.md §5, g = 1): (m_e, d_v + 2b_e/R², I_e, d_ω + b_e L²/(2R²)).
-  const auto theta = NominalMracTheta(kRobot, kMotor);
+  const auto theta = MracThetaFromModel(kRobot, kMotor);
   EXPECT_TRUE(Near(theta[0], Me(), {.rel = 1e-15}));
   EXPECT_TRUE(Near(theta[1], Dv(), {.rel = 1e-15}));
   EXPECT_TRUE(Near(theta[2], Ie(), {.rel = 1e-15}));
