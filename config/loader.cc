@@ -427,20 +427,36 @@ void RejectNotAvailableYet(const LoadState& st) {
   if (s.params.controller.gains == GainMode::kBandwidth) {
     fail("controller.gains", "bandwidth gain scheduling arrives with issue 5", "manual");
   }
-  if (s.plant.model == PlantModel::kDynamic) {
-    fail("plant.model", "the dynamic plant arrives with issue 4", "kinematic");
-  }
-  if (s.plant.mass_scale != 1.0) fail("plant.mass_scale", "needs the dynamic plant, issue 4", "1");
-  if (s.plant.inertia_scale != 1.0)
-    fail("plant.inertia_scale", "needs the dynamic plant, issue 4", "1");
-  for (std::size_t i = 0; i < s.events.size(); ++i) {
-    const EventSpec& e = s.events[i];
-    if (e.type != EventType::kBlockWheel && e.type != EventType::kPush) continue;
-    const std::string_view name = e.type == EventType::kBlockWheel ? "block_wheel" : "push";
-    FailPlain(st.file, e.line,
-              "events[" + std::to_string(i) + "].event: not available yet (" + std::string(name) +
-                  " needs the dynamic plant, issue 4) (got " + std::string(name) +
-                  "; allowed now: vision_blackout, vision_outlier, kidnap)");
+  // The ideal unicycle has no mass, motors or wheels to hold: what acts on
+  // them needs the dynamic plant.
+  auto refuse = [&](std::string_view key, std::string_view why, std::string_view allowed) {
+    const auto it = st.set_keys.find(key);
+    const KeySpec* spec = FindKey(key);
+    FailPlain(
+        it != st.set_keys.end() ? std::string_view(it->second.file) : std::string_view(st.file),
+        it != st.set_keys.end() ? it->second.line : 1,
+        std::string(key) + ": " + std::string(why) + " (got " +
+            FormatValue(spec->value, spec->read(s)) + "; allowed: " + std::string(allowed) + ")");
+  };
+  if (s.plant.model == PlantModel::kKinematic) {
+    if (s.plant.mass_scale != 1.0) {
+      refuse("plant.mass_scale", "the kinematic plant has no mass; use plant.model: dynamic",
+             "1 with plant.model: kinematic");
+    }
+    if (s.plant.inertia_scale != 1.0) {
+      refuse("plant.inertia_scale", "the kinematic plant has no inertia; use plant.model: dynamic",
+             "1 with plant.model: kinematic");
+    }
+    for (std::size_t i = 0; i < s.events.size(); ++i) {
+      const EventSpec& e = s.events[i];
+      if (e.type != EventType::kBlockWheel && e.type != EventType::kPush) continue;
+      const std::string_view name = e.type == EventType::kBlockWheel ? "block_wheel" : "push";
+      FailPlain(st.file, e.line,
+                "events[" + std::to_string(i) + "].event: " + std::string(name) +
+                    " needs plant.model: dynamic (got " + std::string(name) +
+                    " on the kinematic plant; allowed there: vision_blackout, vision_outlier, "
+                    "kidnap)");
+    }
   }
 }
 

@@ -89,9 +89,9 @@ other than its default gives a warning such as `controller.kv = 3 has no
 effect yet (MRAC arrives with issue 4)` (restating a default, as
 `profiles/rac.yaml` does, is quiet). A few values are refused outright until the feature exists:
 `controller.law: pure_pursuit` (issue 9), `controller.gains: bandwidth`
-(issue 5), `plant.model: dynamic` and `plant.mass_scale` or
-`plant.inertia_scale` other than 1 (issue 4), and the events
-`block_wheel` and `push` (issue 4).
+(issue 5). On the kinematic plant (`plant.model: kinematic`, an ideal
+unicycle) `plant.mass_scale` and `plant.inertia_scale` other than 1 and the
+events `block_wheel` and `push` are refused: they need `plant.model: dynamic`.
 
 ## Config sections
 
@@ -135,8 +135,8 @@ an error `<file>:<line>: commands[i] (<cmd>): <why>`.
 ### events
 
 A list of maps `{t: <s>, event: <name>, <fields>...}`, 0 <= t <= duration [s],
-sorted by `t` (stably). Every field is required. No event is available yet
-(see "Not in effect yet" above); they are parsed and validated in full.
+sorted by `t` (stably). Every field is required. `block_wheel` and `push`
+need `plant.model: dynamic`.
 
 | event | fields |
 |---|---|

@@ -157,15 +157,15 @@ KeySpec MakeKey(Access, std::string_view field, Row row) {
 // Availability of keys. In effect since issue 2, or pending with the issue
 // that brings it; `what` completes "(<what> arrives with issue N)".
 constexpr Availability kNow{2, true, ""};
-constexpr Availability kDynamics{4, false, "the dynamic robot model"};
-constexpr Availability kMotor{4, false, "the motor model"};
-constexpr Availability kMrac{4, false, "MRAC"};
+constexpr Availability kDynamics{4, true, ""};
+constexpr Availability kMotor{4, true, ""};
+constexpr Availability kMrac{4, true, ""};
 constexpr Availability kEncoder{3, true, ""};
 constexpr Availability kEkf{3, true, ""};
 constexpr Availability kBandwidth{5, false, "bandwidth gain scheduling"};
 constexpr Availability kRealTime{6, false, "the real-time host"};
 constexpr Availability kWatchdog{7, false, "the command watchdog"};
-constexpr Availability kDynamicPlant{4, false, "the dynamic plant"};
+constexpr Availability kDynamicPlant{4, true, ""};
 constexpr Availability kOdometryPlant{3, true, ""};
 constexpr Availability kCamera{3, true, ""};
 

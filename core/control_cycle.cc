@@ -12,11 +12,14 @@ ControlCycle::ControlCycle(const Params& params)
       geometry_(params.robot.geometry()),
       reader_(params.robot.geometry(), CountsPerWheelRev(params.encoder, params.motor.gear_ratio)),
       ekf_(params.ekf, params.robot.geometry(), params.controller.period_s),
+      mrac_params_(MakeMracParams(params.robot, params.motor, params.limits, params.controller)),
+      mrac_(MakeMracState(mrac_params_)),
       planner_(params) {}
 
 void ControlCycle::Start(const Pose2& initial_estimate, const EncoderReading& encoders) {
   reader_.Reset(encoders);
   ekf_.Reset(initial_estimate, encoders.t_s);
+  ResetMrac(mrac_params_, &mrac_, 0.0, 0.0);
   last_estimate_ = initial_estimate;
   started_ = true;
 }
@@ -117,7 +120,42 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
     if (limited.clamped || limited.wheel_saturated) ++counters_.saturated_cycles;
     planner_.Observe(r.error, estimate);
   }
-  const bool finite = IsFinite(r.desired) && IsFinite(r.reference.pose) &&
+  // Steps 6–7: the MRAC turns (v_d, ω_d) into F and M, wheel torques and
+  // clamped duties (MATH.md §4, §5, §10 P3–P7). Adaptation freezes on
+  // saturated cycles, during halt and while the reference is at rest.
+  const bool halted = !r.reference.track;
+  MracInput mi;
+  mi.v_c = r.desired.v;
+  mi.w_c = r.desired.w;
+  mi.a_ref = halted ? 0.0 : r.reference.accel.v;
+  mi.alpha_ref = halted ? 0.0 : r.reference.accel.w;
+  mi.v_enc = motion.twist.v;
+  mi.w_enc = motion.twist.w;
+  mi.halted = halted;
+  mi.reference_stationary = r.reference.twist.v == 0.0 && r.reference.twist.w == 0.0 &&
+                            r.reference.accel.v == 0.0 && r.reference.accel.w == 0.0;
+  mi.last_cycle_saturated = mrac_.saturated_prev;
+  const MracOutput mo = MracStep(mrac_params_, &mrac_, mi);
+  r.theta = mrac_.theta_hat;
+  if (mo.status == MracStatus::kOk) {
+    r.torque_Nm = mo.torque_Nm;
+    r.duty_pct = mo.duty_pct;
+    r.duty_saturated = mo.saturated;
+    r.adapted = mo.adapted;
+    if (mo.saturated) ++counters_.duty_saturated_cycles;
+    if (mo.adapted) ++counters_.adapted_cycles;
+  }
+  // halt: the desired velocities are zero; once the robot and its reference
+  // model are at rest the duty is zero too (MATH.md §3).
+  constexpr double kAtRest_mps = 1e-3, kAtRest_radps = 1e-2;
+  if (halted && std::abs(motion.twist.v) < kAtRest_mps && std::abs(motion.twist.w) < kAtRest_radps &&
+      std::abs(mrac_.v_m) < kAtRest_mps && std::abs(mrac_.w_m) < kAtRest_radps) {
+    r.torque_Nm = {};
+    r.duty_pct = {};
+    ResetMrac(mrac_params_, &mrac_, 0.0, 0.0);
+  }
+
+  const bool finite = mo.status == MracStatus::kOk && IsFinite(r.desired) && IsFinite(r.reference.pose) &&
                       IsFinite(r.reference.twist) && std::isfinite(r.error.x) &&
                       std::isfinite(r.error.y) && std::isfinite(r.error.h);
   if (!finite) {
@@ -125,7 +163,10 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
     ++counters_.nonfinite_warnings;
     r.fault = true;
     r.desired = {};
+    r.torque_Nm = {};
+    r.duty_pct = {};
     planner_.Halt(estimate);
+    ResetMrac(mrac_params_, &mrac_, motion.twist.v, motion.twist.w);
   }
   r.mode = planner_.mode();
   return r;

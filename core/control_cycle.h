@@ -16,6 +16,7 @@
 #include "core/commands.h"
 #include "core/ekf.h"
 #include "core/message.h"
+#include "core/mrac.h"
 #include "core/odometry.h"
 #include "core/params.h"
 #include "core/planner.h"
@@ -49,6 +50,11 @@ struct CycleRecord {
   Reference reference;
   PoseError error;
   Twist2 desired;  // (v_d, ω_d) after clamps and wheel saturation
+  WheelPair<double> torque_Nm;  // τ_L, τ_R from the MRAC's F and M (MATH.md §4 eq. 17)
+  WheelPair<double> duty_pct;   // duties after the proportional clamp, [-100, 100]
+  MracTheta theta{};            // θ̂₁..θ̂₄ (MATH.md §5)
+  bool duty_saturated = false;  // the duty clamp was active
+  bool adapted = false;         // θ̂ was updated this cycle
   MotionMode mode = MotionMode::kIdle;
   bool clamped = false;
   bool wheel_saturated = false;
@@ -60,7 +66,9 @@ struct CycleCounters {
   std::int64_t commands_accepted = 0;
   std::int64_t commands_rejected = 0;
   std::int64_t nonfinite_warnings = 0;
-  std::int64_t saturated_cycles = 0;
+  std::int64_t saturated_cycles = 0;      // a velocity clamp or wheel-speed saturation
+  std::int64_t duty_saturated_cycles = 0; // the duty clamp
+  std::int64_t adapted_cycles = 0;
 };
 
 class ControlCycle {
@@ -87,6 +95,7 @@ class ControlCycle {
   const Message& last_rejection() const { return last_rejection_; }
   const TrackingGains& gains() const { return gains_; }
   const Ekf& ekf() const { return ekf_; }
+  const MracParams& mrac_params() const { return mrac_params_; }
 
  private:
   void ApplyCommand(const Command& command, const Pose2& estimate, double t_s);
@@ -97,6 +106,8 @@ class ControlCycle {
   DisplacementReader reader_;
   Ekf ekf_;
   bool started_ = false;
+  MracParams mrac_params_;
+  MracState mrac_;
   Planner planner_;
   CycleRecord record_;
   CycleCounters counters_;

@@ -79,7 +79,11 @@ void CsvLogWriter::OnCycle(const CycleRecord& r, const Pose2& truth, double cros
   Field(&row, r.desired.w);
   Field(&row, r.measured.v);
   Field(&row, r.measured.w);
-  Empty(&row, 8);  // tau_l, tau_r, duty_l, duty_r, theta_1..4: issue 4
+  Field(&row, r.torque_Nm.left);
+  Field(&row, r.torque_Nm.right);
+  Field(&row, r.duty_pct.left);
+  Field(&row, r.duty_pct.right);
+  for (double theta : r.theta) Field(&row, theta);
   row.append(r.fixes_fused > 0 ? "1," : "0,");
   row.append(MotionModeName(r.mode));
   row.push_back(',');
@@ -91,7 +95,7 @@ void CsvLogWriter::OnCycle(const CycleRecord& r, const Pose2& truth, double cros
   Field(&row, r.reference.accel.v);
   Field(&row, r.reference.accel.w);
   Field(&row, cross_track_m);
-  row.append(r.clamped || r.wheel_saturated ? "1," : "0,");
+  row.append(r.clamped || r.wheel_saturated || r.duty_saturated ? "1," : "0,");
   row.append(r.fault ? "1\n" : "0\n");
   std::fwrite(row.data(), 1, row.size(), file_);
 }

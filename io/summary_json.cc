@@ -40,6 +40,12 @@ nlohmann::ordered_json SummaryToJson(const RunSummary& s) {
   j["rejections"] = s.rejections;
   j["nonfinite_warnings"] = s.nonfinite_warnings;
   j["saturated_cycles"] = s.saturated_cycles;
+  j["duty_saturated_cycles"] = s.duty_saturated_cycles;
+  j["adapted_cycles"] = s.adapted_cycles;
+  j["current_limited_cycles"] = s.current_limited_cycles;
+  j["max_abs_duty_pct"] = s.max_abs_duty_pct;
+  j["max_current_A"] = s.max_current_A;
+  j["theta_final"] = s.final_theta;
   j["points_achieved"] = s.points_achieved;
   j["points_missed"] = s.points_missed;
   j["arrivals"] = s.arrivals;

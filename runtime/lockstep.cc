@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "core/polyline.h"
 #include "core/pose_error.h"
 #include "runtime/pose_source.h"
 #include "sim/camera.h"
+#include "sim/dynamic_plant.h"
 #include "sim/encoders.h"
 #include "sim/kinematic_plant.h"
 
@@ -51,8 +53,29 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
 
   ControlCycle cycle(params);
   Supervisor supervisor(params.supervisor);
-  KinematicPlant plant(scenario.plant.initial_pose, dt, params.robot.geometry(), scenario.plant,
-                       scenario.seed);
+  // The true robot: the ideal unicycle (commanded twist applied exactly), or
+  // the rigid body with DC motors driven by the cycle's duties.
+  const bool dynamic = scenario.plant.model == PlantModel::kDynamic;
+  KinematicPlant kinematic(scenario.plant.initial_pose, dt, params.robot.geometry(),
+                           scenario.plant, scenario.seed);
+  std::optional<DynamicPlant> dynamic_plant;
+  if (dynamic) {
+    dynamic_plant.emplace(scenario.plant.initial_pose, dt, params.robot, params.motor,
+                          scenario.plant, scenario.seed);
+  }
+  auto true_pose = [&]() -> const Pose2& {
+    return dynamic ? dynamic_plant->pose() : kinematic.pose();
+  };
+  auto wheel_angles = [&] {
+    return dynamic ? dynamic_plant->wheel_angle_rad() : kinematic.wheel_angle_rad();
+  };
+  // Disturbances with a duration end at t + duration.
+  struct Pending {
+    double t_end;
+    EventType type;
+    int wheel;
+  };
+  std::vector<Pending> ongoing;
   const Encoders encoders(params.encoder, params.motor.gear_ratio);
   Camera camera(scenario.vision, scenario.seed);
   SimCameraSource camera_source(&camera);
@@ -87,7 +110,7 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   fixes.reserve(1024);
 
   // The robot is put down at its initial pose, which the controller is told.
-  cycle.Start(scenario.plant.initial_pose, {encoders.Count(plant.wheel_angle_rad()), 0.0});
+  cycle.Start(scenario.plant.initial_pose, {encoders.Count(wheel_angles()), 0.0});
 
   const auto wall_start = std::chrono::steady_clock::now();
   // Countdowns instead of n % period: the loop runs at the physics rate.
@@ -97,10 +120,33 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
     for (; next_event < scenario.events.size() && scenario.events[next_event].t_s <= t + 1e-12;
          ++next_event) {
       const EventSpec& e = scenario.events[next_event];
-      if (e.type == EventType::kKidnap) plant.SetPose(e.pose);  // odometry does not see it
+      if (e.type == EventType::kKidnap) {  // odometry does not see it
+        if (dynamic) {
+          dynamic_plant->SetPose(e.pose);
+        } else {
+          kinematic.SetPose(e.pose);
+        }
+      }
       if (e.type == EventType::kVisionOutlier) camera.InjectOutlier(e.offset);
+      if (dynamic && e.type == EventType::kBlockWheel) {
+        dynamic_plant->BlockWheel(e.wheel, true);
+        ongoing.push_back({e.t_s + e.duration_s, e.type, e.wheel});
+      }
+      if (dynamic && e.type == EventType::kPush) {
+        dynamic_plant->SetPushForce(e.force_N);
+        ongoing.push_back({e.t_s + e.duration_s, e.type, 0});
+      }
     }
-    camera.Step(t, plant.pose());
+    for (std::size_t i = 0; i < ongoing.size();) {
+      if (ongoing[i].t_end <= t + 1e-12) {
+        if (ongoing[i].type == EventType::kBlockWheel) dynamic_plant->BlockWheel(ongoing[i].wheel, false);
+        if (ongoing[i].type == EventType::kPush) dynamic_plant->SetPushForce({0.0, 0.0});
+        ongoing.erase(ongoing.begin() + static_cast<std::ptrdiff_t>(i));
+      } else {
+        ++i;
+      }
+    }
+    camera.Step(t, true_pose());
     if (to_control-- == 0) {
       to_control = control_every - 1;
       // Commands due by now, in file order.
@@ -119,7 +165,7 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
       const std::int64_t rejected_before = cycle.counters().commands_rejected;
       CycleInput in;
       in.t_s = t;
-      in.encoders = {encoders.Count(plant.wheel_angle_rad()), t};
+      in.encoders = {encoders.Count(wheel_angles()), t};
       in.fixes = fixes;
       in.commands = due;
       in.supervisor = have_decision ? &decision : nullptr;
@@ -128,12 +174,26 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
       if (cycle.counters().commands_rejected != rejected_before) {
         summary.rejections.push_back(cycle.last_rejection().str());
       }
-      plant.SetCommand(r.desired);
+      if (dynamic) {
+        dynamic_plant->SetDuty(r.duty_pct);
+        if (dynamic_plant->current_limited()) ++summary.current_limited_cycles;
+        for (int j = 0; j < 2; ++j) {
+          const double i_a = std::abs(j == 0 ? dynamic_plant->currents_A().left
+                                             : dynamic_plant->currents_A().right);
+          summary.max_current_A = std::max(summary.max_current_A, i_a);
+        }
+      } else {
+        kinematic.SetCommand(r.desired);
+      }
+      for (int j = 0; j < 2; ++j) {
+        summary.max_abs_duty_pct = std::max(summary.max_abs_duty_pct,
+                                            std::abs(j == 0 ? r.duty_pct.left : r.duty_pct.right));
+      }
       summary.vision_accepted += r.fixes_fused;
       summary.vision_rejected += r.fixes_rejected;
 
       // Metrics against the truth.
-      const Pose2& truth = plant.pose();
+      const Pose2& truth = true_pose();
       double xt = NAN;
       switch (r.reference.kind) {
         case ReferenceKind::kLine:
@@ -183,12 +243,16 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
         const Waypoint& goal = cycle.planner().target().target;
         summary.arrival_events.push_back(
             {t, decision.index, decision.distance_m,
-             std::hypot(goal.x_m - plant.pose().x, goal.y_m - plant.pose().y), decision.passed});
+             std::hypot(goal.x_m - true_pose().x, goal.y_m - true_pose().y), decision.passed});
       }
       ++summary.supervisor_steps;
     }
     if (n == total_steps) break;
-    plant.Step();
+    if (dynamic) {
+      dynamic_plant->Step();
+    } else {
+      kinematic.Step();
+    }
     ++summary.physics_steps;
   }
   const auto wall_end = std::chrono::steady_clock::now();
@@ -216,8 +280,9 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   summary.camera_dropped = cam.dropped;
   summary.camera_delivered = cam.delivered;
 
-  const Pose2& truth = plant.pose();
+  const Pose2& truth = true_pose();
   summary.final_pose = truth;
+  summary.final_theta = cycle.record().theta;
   const TargetStatus& target = cycle.planner().target();
   if (target.active) {
     summary.final_position_error_m =
@@ -235,6 +300,8 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   summary.commands_rejected = c.commands_rejected;
   summary.nonfinite_warnings = c.nonfinite_warnings;
   summary.saturated_cycles = c.saturated_cycles;
+  summary.duty_saturated_cycles = c.duty_saturated_cycles;
+  summary.adapted_cycles = c.adapted_cycles;
   summary.points_achieved = cycle.planner().counters().achieved;
   summary.points_missed = cycle.planner().counters().missed;
   summary.arrivals = supervisor.counters().arrivals;

@@ -66,7 +66,13 @@ struct RunSummary {
   std::int64_t commands_accepted = 0;
   std::int64_t commands_rejected = 0;
   std::int64_t nonfinite_warnings = 0;
-  std::int64_t saturated_cycles = 0;
+  std::int64_t saturated_cycles = 0;       // velocity clamps or wheel-speed saturation
+  std::int64_t duty_saturated_cycles = 0;  // the duty clamp (MATH.md §4)
+  std::int64_t adapted_cycles = 0;         // cycles in which θ̂ was updated
+  std::int64_t current_limited_cycles = 0; // the driver's current limit was active (dynamic plant)
+  double max_abs_duty_pct = 0.0;
+  double max_current_A = 0.0;
+  std::array<double, 4> final_theta{};     // θ̂₁..θ̂₄ at the end
   std::int64_t points_achieved = 0;
   std::int64_t points_missed = 0;
   std::int64_t arrivals = 0;

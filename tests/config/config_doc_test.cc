@@ -42,8 +42,8 @@ TEST(ConfigDoc, HasARowForEveryKey) {
   }
   EXPECT_THAT(doc, testing::HasSubstr("### controller\n"));
   EXPECT_THAT(doc, testing::HasSubstr("| `kx` | `1` | 1/s | 0 < kx <= 100 | since issue 2 |"));
-  EXPECT_THAT(doc, testing::HasSubstr(
-                       "| `kv` | `2.4` | N·s/m | 0 < kv <= 1e6 | not yet: with issue 4 (MRAC) |"));
+  EXPECT_THAT(doc, testing::HasSubstr("| `damping` | `1` | — | 0 < damping <= 10 | not yet: with "
+                                      "issue 5 (bandwidth gain scheduling) |"));
   EXPECT_THAT(doc, testing::HasSubstr("### commands"));
   EXPECT_THAT(doc, testing::HasSubstr("### events"));
 }

@@ -341,12 +341,12 @@ TEST(ConfigLoader, NotAvailableYet) {
 
 TEST(ConfigLoader, WarningsForKeysNotInEffect) {
   std::vector<std::string> warnings;
-  const Params p =
-      LoadConfigText("controller:\n  kx: 2\n  kv: 3\nekf:\n  model: pose\n", "a.yaml", &warnings);
-  EXPECT_EQ(p.controller.kv, 3.0);
-  // ekf.model is in effect since issue 3: only kv warns.
-  EXPECT_THAT(warnings,
-              ElementsAre("controller.kv = 3 has no effect yet (MRAC arrives with issue 4)"));
+  const Params p = LoadConfigText("controller:\n  kx: 2\n  damping: 2\nekf:\n  model: pose\n",
+                                  "a.yaml", &warnings);
+  EXPECT_EQ(p.controller.damping, 2.0);
+  // ekf.model is in effect since issue 3: only damping warns.
+  EXPECT_THAT(warnings, ElementsAre("controller.damping = 2 has no effect yet (bandwidth gain "
+                                    "scheduling arrives with issue 5)"));
   warnings.clear();
   LoadConfigText(
       "controller: {kx: 2}\nsupervisor: {command_timeout: 1}\nruntime: {priorities: {vision: "

@@ -236,18 +236,15 @@ TEST(ScenarioLoader, Vision) {
 }
 
 TEST(ScenarioLoader, NotAvailableYetInThePlantAndCamera) {
+  // The dynamic plant is simulated since issue 4; mass and inertia scales need it.
+  EXPECT_NO_THROW(Load("duration: 5\nplant:\n  model: dynamic\n  mass_scale: 1.5\n"));
   EXPECT_EQ(
-      ScenarioErrorOf("duration: 5\nplant:\n  model: dynamic\n"),
-      "scenarios/x.yaml:3: plant.model: not available yet (the dynamic plant arrives with issue 4) "
-      "(got dynamic; allowed now: kinematic)");
-  EXPECT_EQ(
-      ScenarioErrorOf("plant:\n  mass_scale: 1.2\n"),
-      "scenarios/x.yaml:2: plant.mass_scale: not available yet (needs the dynamic plant, issue 4) "
-      "(got 1.2; allowed now: 1)");
-  EXPECT_EQ(
-      ScenarioErrorOf("plant:\n  inertia_scale: 0.5\n"),
-      "scenarios/x.yaml:2: plant.inertia_scale: not available yet (needs the dynamic plant, issue "
-      "4) (got 0.5; allowed now: 1)");
+      ScenarioErrorOf("plant:\n  model: kinematic\n  mass_scale: 1.2\n"),
+      "scenarios/x.yaml:3: plant.mass_scale: the kinematic plant has no mass; use plant.model: "
+      "dynamic (got 1.2; allowed: 1 with plant.model: kinematic)");
+  EXPECT_EQ(ScenarioErrorOf("plant:\n  model: kinematic\n  inertia_scale: 0.5\n"),
+            "scenarios/x.yaml:3: plant.inertia_scale: the kinematic plant has no inertia; use "
+            "plant.model: dynamic (got 0.5; allowed: 1 with plant.model: kinematic)");
   // Imperfect wheels, slip and the camera are simulated since issue 3.
   EXPECT_NO_THROW(Load(
       "plant:\n  wheel_radius_scale: [1, 1.002]\n  track_width_scale: 1.01\n  wheel_slip_sigma: "
@@ -263,18 +260,19 @@ TEST(ScenarioLoader, NotAvailableYetInThePlantAndCamera) {
 
 TEST(ScenarioLoader, WarningsForKeysNotInEffect) {
   // plant.mass_scale = 1 restates the default: quiet (any other value is an error today).
-  const Scenario s = Load("controller: {kv: 3}\nplant: {mass_scale: 1}\nvision: {rate_hz: 60}\n");
+  const Scenario s =
+      Load("controller: {damping: 2}\nplant: {mass_scale: 1}\nvision: {rate_hz: 60}\n");
   // vision.rate_hz is in effect (issue 3): no warning.
-  EXPECT_THAT(s.warnings,
-              ElementsAre("controller.kv = 3 has no effect yet (MRAC arrives with issue 4)"));
+  EXPECT_THAT(s.warnings, ElementsAre("controller.damping = 2 has no effect yet (bandwidth gain "
+                                      "scheduling arrives with issue 5)"));
 }
 
 TEST(ScenarioLoader, WarningsIncludeTheConfigFile) {
   // rac.yaml restates the defaults (quiet); the override of an inert key warns.
   const Scenario s =
-      LoadScenarioText("config: profiles/rac.yaml\ncontroller: {kv: 3}\n", kName, ".");
-  EXPECT_THAT(s.warnings,
-              ElementsAre("controller.kv = 3 has no effect yet (MRAC arrives with issue 4)"));
+      LoadScenarioText("config: profiles/rac.yaml\ncontroller: {damping: 2}\n", kName, ".");
+  EXPECT_THAT(s.warnings, ElementsAre("controller.damping = 2 has no effect yet (bandwidth gain "
+                                      "scheduling arrives with issue 5)"));
 }
 
 // ---- commands ----------------------------------------------------------------------
@@ -466,22 +464,18 @@ TEST(ScenarioCommands, ValidationFailure) {
 
 // ---- events ------------------------------------------------------------------------
 
-TEST(ScenarioEvents, EventsOfTheDynamicPlantAreParsedThenRejected) {
-  struct Case {
-    std::string item;
-    std::string issue;
+TEST(ScenarioEvents, EventsOfTheDynamicPlantNeedIt) {
+  const std::vector<std::string> items = {
+      "{t: 6, duration: 1, event: block_wheel, wheel: left}",
+      "{t: 10, duration: 2, event: push, force: [0, 0.2]}",
   };
-  const std::vector<Case> cases = {
-      {"{t: 6, duration: 1, event: block_wheel, wheel: left}",
-       "block_wheel needs the dynamic plant, issue 4"},
-      {"{t: 10, duration: 2, event: push, force: [0, 0.2]}",
-       "push needs the dynamic plant, issue 4"},
-  };
-  for (const Case& c : cases) {
+  for (const std::string& item : items) {
     EXPECT_THAT(
-        ScenarioErrorOf("duration: 30\nevents:\n  - " + c.item + "\n"),
-        StartsWith("scenarios/x.yaml:3: events[0].event: not available yet (" + c.issue + ")"))
-        << c.item;
+        ScenarioErrorOf("duration: 30\nplant: {model: kinematic}\nevents:\n  - " + item + "\n"),
+        HasSubstr("needs plant.model: dynamic"))
+        << item;
+    EXPECT_NO_THROW(Load("duration: 30\nplant: {model: dynamic}\nevents:\n  - " + item + "\n"))
+        << item;
   }
 }
 

@@ -65,39 +65,22 @@ TEST(Schema, SectionsFollowDesign) {
 }
 
 // The keys in effect in this version (issue 2), as listed in the brief.
-TEST(Schema, KeysInEffectAreThoseOfIssues2And3) {
-  std::set<std::string> expected = {"robot.wheel_radius",
-                                    "robot.track_width",
-                                    "controller.period",
-                                    "controller.law",
-                                    "controller.gains",
-                                    "controller.kx",
-                                    "controller.ky",
-                                    "controller.kh",
-                                    "runtime.physics_rate",
-                                    "plant.model",
-                                    "plant.initial_pose",
-                                    "motor.gear_ratio",
-                                    "plant.wheel_radius_scale",
-                                    "plant.track_width_scale",
-                                    "plant.wheel_slip_sigma"};
+TEST(Schema, KeysNotInEffectAreThoseOfLaterIssues) {
+  // Issues 2–4 put every key in effect but the gain design (issue 5), the
+  // real-time host (issue 6) and the command watchdog (issue 7).
+  std::set<std::string> expected = {"controller.bandwidth", "controller.damping",
+                                    "controller.longitudinal_bandwidth",
+                                    "supervisor.command_timeout"};
   std::set<std::string> actual;
   for (const KeySpec& key : Schema()) {
     const std::string path(key.path);
-    if (path.starts_with("limits.") || path.starts_with("planner.") || path.starts_with("field.") ||
-        path.starts_with("encoder.") || path.starts_with("ekf.") || path.starts_with("vision.") ||
-        (path.starts_with("supervisor.") && path != "supervisor.command_timeout")) {
-      expected.insert(path);
-    }
-    if (key.availability.in_effect) actual.insert(path);
+    if (path.starts_with("runtime.") && path != "runtime.physics_rate") expected.insert(path);
+    if (!key.availability.in_effect) actual.insert(path);
   }
   EXPECT_EQ(actual, expected);
 }
 
 TEST(Schema, IssuesOfPendingKeys) {
-  EXPECT_EQ(FindKey("controller.kv")->availability.issue, 4);
-  EXPECT_EQ(FindKey("motor.torque_constant")->availability.issue, 4);
-  EXPECT_EQ(FindKey("robot.mass")->availability.issue, 4);
   EXPECT_EQ(FindKey("controller.bandwidth")->availability.issue, 5);
   EXPECT_EQ(FindKey("controller.damping")->availability.issue, 5);
   EXPECT_EQ(FindKey("runtime.cpu_affinity")->availability.issue, 6);
