@@ -83,6 +83,8 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   if (in.supervisor != nullptr && in.supervisor->command_id == planner_.target().command_id) {
     if (in.supervisor->abort) {
       planner_.Halt(estimate, /*aborted=*/true);
+    } else if (in.supervisor->retry) {
+      planner_.Retry(in.supervisor->index, estimate, in.t_s);
     } else if (in.supervisor->arrived) {
       planner_.OnArrival(in.supervisor->index, estimate, in.t_s);
     }

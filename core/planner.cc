@@ -731,4 +731,13 @@ void Planner::OnArrival(int index, const Pose2& estimate, double t_s) {
   mode_ = MotionMode::kHold;
 }
 
+void Planner::Retry(int index, const Pose2& estimate, double t_s) {
+  if (planner_.mode != PlannerMode::kGhost || !target_.active || index != target_.index) return;
+  const bool legs =
+      command_.type == CommandType::kSetPoint || command_.type == CommandType::kSetTrajectory;
+  if (!legs || mode_ == MotionMode::kHalted || mode_ == MotionMode::kIdle) return;
+  mode_ = command_.type == CommandType::kSetPoint ? MotionMode::kPoint : MotionMode::kTrajectory;
+  StartLeg(index, estimate, t_s);
+}
+
 }  // namespace diffctl

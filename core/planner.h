@@ -99,6 +99,12 @@ class Planner {
   /// the last one the planner holds.
   void OnArrival(int index, const Pose2& estimate, double t_s);
 
+  /// The supervisor saw the ghost finish leg `index` but not the robot
+  /// arrive: in ghost mode the leg is planned again from the estimate (turn,
+  /// line, final heading), so that a lateral error left in hold is driven
+  /// out. The chapter mode keeps its own rules (no effect).
+  void Retry(int index, const Pose2& estimate, double t_s);
+
   MotionMode mode() const { return mode_; }
   bool aborted() const { return aborted_; }
   const TargetStatus& target() const { return target_; }

@@ -1,5 +1,6 @@
 #include "core/supervisor.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/pose_error.h"
@@ -13,10 +14,12 @@ SupervisorDecision Supervisor::Step(const SupervisorInput& in) {
     command_id_ = target.command_id;
     confirmed_index_ = -1;
     watched_index_ = -1;
+    retries_ = 0;
   }
   out.command_id = command_id_;
   if (!target.active || in.mode == MotionMode::kHalted) return out;
   if (target.index != watched_index_) {
+    retries_ = 0;
     // Targets the ghost left before the robot was seen there (ghost mode).
     if (target.index - 1 > confirmed_index_) {
       counters_.unconfirmed += target.index - 1 - confirmed_index_;
@@ -42,6 +45,16 @@ SupervisorDecision Supervisor::Step(const SupervisorInput& in) {
     confirmed_index_ = target.index;
     ++counters_.arrivals;
     if (passed) ++counters_.pass_bys;
+    return out;
+  }
+  // The ghost finished the leg a while ago and the robot is not there:
+  // re-plan the leg from where the robot is, a few times.
+  if (target.ghost_arrived && retries_ < kMaxRetries &&
+      in.t_s - std::max(target.ghost_arrived_t_s, retry_from_t_s_) > kRetrySettle_s) {
+    out.retry = true;
+    ++retries_;
+    ++counters_.retries;
+    retry_from_t_s_ = in.t_s;
     return out;
   }
   // The ghost finished the leg long ago and the robot is not there: abort.

@@ -24,6 +24,7 @@ struct SupervisorDecision {
   bool arrived = false;     // the robot arrived at target `index` (event)
   bool passed = false;      // ... by passing it (x_eᵀ < −d_arr, d ≤ pass_by_distance)
   bool abort = false;       // halt: the robot did not arrive within arrival_timeout
+  bool retry = false;       // re-plan the leg from the estimate (ghost arrived, robot did not)
   int index = -1;           // the target concerned
   double distance_m = 0.0;  // d = ‖p_T − p̂‖ at the decision
   std::uint64_t command_id = 0;
@@ -33,16 +34,25 @@ struct SupervisorCounters {
   std::int64_t arrivals = 0;
   std::int64_t pass_bys = 0;  // arrivals by passing the target
   std::int64_t aborts = 0;
+  std::int64_t retries = 0;      // legs re-planned from the estimate
   std::int64_t unconfirmed = 0;  // targets the ghost left before the robot was seen there
 };
 
 class Supervisor {
  public:
+  static constexpr double kRetrySettle_s = 1.0;
+  static constexpr int kMaxRetries = 3;
+
   explicit Supervisor(const SupervisorParams& params) : params_(params) {}
 
   /// One supervisor period. Arrival (MATH.md §3): d ≤ d_arr (the target's
   /// own tolerance, or supervisor.arrival_tolerance), or the target has been
   /// passed: x_eᵀ < −d_arr and d ≤ supervisor.pass_by_distance.
+  /// In hold the law does not correct a lateral error (MATH.md §2: y_e is
+  /// not corrected with v_r ≡ 0), so a robot pushed aside or held by a
+  /// wheel would stay off: when the ghost has finished a leg and the robot is
+  /// not there kRetrySettle_s later, the leg is re-planned from the estimate
+  /// (at most kMaxRetries times); after arrival_timeout the robot is halted.
   SupervisorDecision Step(const SupervisorInput& in);
 
   const SupervisorCounters& counters() const { return counters_; }
@@ -51,8 +61,10 @@ class Supervisor {
   SupervisorParams params_;
   SupervisorCounters counters_;
   std::uint64_t command_id_ = 0;
-  int confirmed_index_ = -1;  // highest target index confirmed for the command
-  int watched_index_ = -1;    // target watched at the previous step
+  int confirmed_index_ = -1;     // highest target index confirmed for the command
+  int watched_index_ = -1;       // target watched at the previous step
+  int retries_ = 0;              // re-plans of the watched target
+  double retry_from_t_s_ = 0.0;  // when the ghost (last) finished the watched leg
 };
 
 }  // namespace diffctl

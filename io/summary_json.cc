@@ -51,6 +51,7 @@ nlohmann::ordered_json SummaryToJson(const RunSummary& s) {
   j["arrivals"] = s.arrivals;
   j["pass_bys"] = s.pass_bys;
   j["aborts"] = s.aborts;
+  j["retries"] = s.retries;
   j["unconfirmed_targets"] = s.unconfirmed_targets;
   auto events = nlohmann::ordered_json::array();
   for (const ArrivalEvent& e : s.arrival_events) {

@@ -6,15 +6,23 @@
 
 robot:
   mass: 1.5                 # [kg]
-  inertia: 0.005            # [kg·m²]
+  inertia: 0.006            # [kg·m²]
   wheel_radius: 0.03        # [m]
   track_width: 0.15         # [m]
-  wheel_inertia: 1e-5       # [kg·m²] per wheel, rotor reflected (assumed)
-  linear_damping: 0.5       # [N·s/m] (assumed)
-  angular_damping: 0.005    # [N·m·s] (assumed)
+  wheel_inertia: 0          # [kg·m²] per wheel (assumed negligible)
+  linear_damping: 0         # [N·s/m] (the motors' back-EMF damps)
+  angular_damping: 0        # [N·m·s]
 
+# Assumed motors that give MATH.md §10's nominal θ = (1.5, 13.33, 0.006,
+# 0.075): b_e = ηN²k_M k_E/R_a = 0.006 N·m·s per wheel.
 motor:
+  supply_voltage: 12        # [V]
   gear_ratio: 20            # [motor turns/wheel turn]
+  torque_constant: 0.015    # [N·m/A]
+  back_emf_constant: 0.015  # [V·s/rad]
+  resistance: 15            # [Ω]
+  current_limit: 0.8        # [A] stall current V_s/R_a
+  current_constant: 66.667  # [A/(N·m)] 1/k_M at the motor shaft
 
 encoder:
   pulses_per_rev: 13        # [1/motor turn] 13 · 4 · 20 = 1040 counts per wheel turn
@@ -27,8 +35,18 @@ limits:
   accel_max: 4.8            # [m/s²] (A_r = 4 m/s² with the 1.2 headroom, MATH.md §10 P1)
   angular_accel_max: 64     # [rad/s²] (α = 2A_r/L = 53 rad/s² with the headroom)
 
+# MATH.md §10: P8's stiff inner loop (a_m = 30 1/s, K_v = 60 N·s/m,
+# K_ω = 0.24 N·m·s, ε by P6's rule) and P9's outer gains for 0.5 m/s
+# (ω_n = a_m/5 = 6 rad/s, ζ = 1: K_y = ω_n²/v² = 144, K_h = 2ζω_n = 12, K_x = 2).
 controller:
   period: 0.01              # [s]
+  kx: 2
+  ky: 144
+  kh: 12
+  reference_bandwidth: 30
+  kv: 60
+  kw: 0.24
+  epsilon: [63657, 1697.5, 6.349, 0.7778]
 
 planner:
   speed: 0.5                # [m/s]

@@ -56,8 +56,8 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   // The true robot: the ideal unicycle (commanded twist applied exactly), or
   // the rigid body with DC motors driven by the cycle's duties.
   const bool dynamic = scenario.plant.model == PlantModel::kDynamic;
-  KinematicPlant kinematic(scenario.plant.initial_pose, dt, params.robot.geometry(),
-                           scenario.plant, scenario.seed);
+  KinematicPlant kinematic(scenario.plant.initial_pose, dt, params.robot.geometry(), scenario.plant,
+                           scenario.seed);
   std::optional<DynamicPlant> dynamic_plant;
   if (dynamic) {
     dynamic_plant.emplace(scenario.plant.initial_pose, dt, params.robot, params.motor,
@@ -139,7 +139,8 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
     }
     for (std::size_t i = 0; i < ongoing.size();) {
       if (ongoing[i].t_end <= t + 1e-12) {
-        if (ongoing[i].type == EventType::kBlockWheel) dynamic_plant->BlockWheel(ongoing[i].wheel, false);
+        if (ongoing[i].type == EventType::kBlockWheel)
+          dynamic_plant->BlockWheel(ongoing[i].wheel, false);
         if (ongoing[i].type == EventType::kPush) dynamic_plant->SetPushForce({0.0, 0.0});
         ongoing.erase(ongoing.begin() + static_cast<std::ptrdiff_t>(i));
       } else {
@@ -238,7 +239,7 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
     if (to_supervisor-- == 0) {
       to_supervisor = supervisor_every - 1;
       decision = supervisor.Step(cycle.supervisor_input());
-      have_decision = decision.arrived || decision.abort;
+      have_decision = decision.arrived || decision.abort || decision.retry;
       if (decision.arrived) {
         const Waypoint& goal = cycle.planner().target().target;
         summary.arrival_events.push_back(
@@ -307,6 +308,7 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   summary.arrivals = supervisor.counters().arrivals;
   summary.pass_bys = supervisor.counters().pass_bys;
   summary.aborts = supervisor.counters().aborts;
+  summary.retries = supervisor.counters().retries;
   summary.unconfirmed_targets = supervisor.counters().unconfirmed;
   summary.final_mode = MotionModeName(cycle.planner().mode());
   return summary;

@@ -78,6 +78,7 @@ struct RunSummary {
   std::int64_t arrivals = 0;
   std::int64_t pass_bys = 0;
   std::int64_t aborts = 0;
+  std::int64_t retries = 0;  // legs re-planned from the estimate by the supervisor
   std::int64_t unconfirmed_targets = 0;
   std::string final_mode;
   Pose2 final_pose;  // true

@@ -76,6 +76,26 @@ TEST(SupervisorTest, AbortsWhenTheRobotDoesNotArriveInTime) {
   EXPECT_EQ(sup.counters().aborts, 1);
 }
 
+TEST(SupervisorTest, RetriesTheLegWhenTheGhostArrivedButTheRobotDidNot) {
+  SupervisorParams p;
+  p.arrival_timeout_s = 100.0;
+  Supervisor sup(p);
+  SupervisorInput in = AtTarget(1.0, 0.04, 0.0);  // 4 cm aside: hold cannot correct it
+  in.target.ghost_arrived = true;
+  in.target.ghost_arrived_t_s = 1.0;
+  in.t_s = 1.9;  // settling (kRetrySettle_s = 1 s)
+  EXPECT_FALSE(sup.Step(in).retry);
+  int retries = 0;
+  for (int k = 0; k < 100; ++k) {  // 10 s at the supervisor's 0.1 s
+    in.t_s = 2.05 + 0.1 * k;
+    retries += sup.Step(in).retry;
+  }
+  // One per settle time after the ghost, at most kMaxRetries.
+  EXPECT_EQ(retries, Supervisor::kMaxRetries);
+  EXPECT_EQ(sup.counters().retries, Supervisor::kMaxRetries);
+  EXPECT_EQ(sup.counters().aborts, 0);
+}
+
 TEST(SupervisorTest, NewCommandResetsAndSkippedTargetsAreCounted) {
   Supervisor sup(SupervisorParams{});
   SupervisorInput in = AtTarget(0.0, 0.0, 0.0);
