@@ -1,25 +1,14 @@
 #include "sim/dc_motor.h"
 
 #include <stdexcept>
+
 #include <string>
+#include "sim/require.h"
 
 namespace diffctl {
 namespace {
 
-void Require(bool ok, const char* what, const char* rule, double value) {
-  if (!ok) {
-    throw std::invalid_argument(std::string("DC motor: motor.") + what + " must be " + rule +
-                                ", got " + std::to_string(value));
-  }
-}
-
-void RequirePositive(double value, const char* what) {
-  Require(std::isfinite(value) && value > 0.0, what, "finite and > 0", value);
-}
-
-void RequireNonNegative(double value, const char* what) {
-  Require(std::isfinite(value) && value >= 0.0, what, "finite and >= 0", value);
-}
+constexpr const char* kOwner = "DC motor: motor.";
 
 }  // namespace
 
@@ -36,17 +25,18 @@ double StallTorque(const MotorParams& motor) {
 }
 
 void ValidateMotorParams(const MotorParams& motor) {
-  RequirePositive(motor.supply_voltage_V, "supply_voltage");
-  RequirePositive(motor.gear_ratio, "gear_ratio");
-  RequirePositive(motor.resistance_ohm, "resistance");
-  RequirePositive(motor.current_limit_A, "current_limit");
-  RequireNonNegative(motor.torque_constant_NmpA, "torque_constant");
-  RequireNonNegative(motor.back_emf_constant_Vspr, "back_emf_constant");
-  RequireNonNegative(motor.inductance_H, "inductance");
-  RequireNonNegative(motor.viscous_friction_Nms, "viscous_friction");
-  RequireNonNegative(motor.coulomb_friction_Nm, "coulomb_friction");
-  Require(std::isfinite(motor.efficiency) && motor.efficiency > 0.0 && motor.efficiency <= 1.0,
-          "efficiency", "in (0, 1]", motor.efficiency);
+  sim_require::Positive(kOwner, motor.supply_voltage_V, "supply_voltage");
+  sim_require::Positive(kOwner, motor.gear_ratio, "gear_ratio");
+  sim_require::Positive(kOwner, motor.resistance_ohm, "resistance");
+  sim_require::Positive(kOwner, motor.current_limit_A, "current_limit");
+  sim_require::NonNegative(kOwner, motor.torque_constant_NmpA, "torque_constant");
+  sim_require::NonNegative(kOwner, motor.back_emf_constant_Vspr, "back_emf_constant");
+  sim_require::NonNegative(kOwner, motor.inductance_H, "inductance");
+  sim_require::NonNegative(kOwner, motor.viscous_friction_Nms, "viscous_friction");
+  sim_require::NonNegative(kOwner, motor.coulomb_friction_Nm, "coulomb_friction");
+  sim_require::Require(
+      std::isfinite(motor.efficiency) && motor.efficiency > 0.0 && motor.efficiency <= 1.0, kOwner,
+      "efficiency", "in (0, 1]", motor.efficiency);
 }
 
 }  // namespace diffctl

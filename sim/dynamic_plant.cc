@@ -4,25 +4,14 @@
 
 #include <cmath>
 #include <stdexcept>
+
 #include <string>
+#include "sim/require.h"
 
 namespace diffctl {
 namespace {
 
-void Require(bool ok, const char* what, const char* rule, double value) {
-  if (!ok) {
-    throw std::invalid_argument(std::string("DynamicPlant: ") + what + " must be " + rule +
-                                ", got " + std::to_string(value));
-  }
-}
-
-void RequirePositive(double value, const char* what) {
-  Require(std::isfinite(value) && value > 0.0, what, "finite and > 0", value);
-}
-
-void RequireNonNegative(double value, const char* what) {
-  Require(std::isfinite(value) && value >= 0.0, what, "finite and >= 0", value);
-}
+constexpr const char* kOwner = "DynamicPlant: ";
 
 // (cos δ, sin δ) by their Taylor series for |δ| < 0.05 (remainders below
 // δ¹¹/11! ≈ 1e−22), else by the library. A physics step turns by ω·dt, far
@@ -65,26 +54,26 @@ std::array<double, 4> TrueMracTheta(const RobotParams& robot, const MotorParams&
 DynamicPlant::DynamicPlant(const Pose2& initial, double dt_s, const RobotParams& robot,
                            const MotorParams& motor, const PlantSpec& spec, std::uint64_t seed)
     : dt_s_(dt_s), motor_(motor), slip_rng_(DeriveSeed(seed, 1)) {
-  RequirePositive(dt_s, "dt_s");
-  RequirePositive(robot.mass_kg, "robot.mass");
-  RequirePositive(robot.inertia_kgm2, "robot.inertia");
-  RequirePositive(robot.wheel_radius_m, "robot.wheel_radius");
-  RequirePositive(robot.track_width_m, "robot.track_width");
-  RequireNonNegative(robot.wheel_inertia_kgm2, "robot.wheel_inertia");
-  RequireNonNegative(robot.linear_damping_Nspm, "robot.linear_damping");
-  RequireNonNegative(robot.angular_damping_Nms, "robot.angular_damping");
-  RequirePositive(spec.mass_scale, "plant.mass_scale");
-  RequirePositive(spec.inertia_scale, "plant.inertia_scale");
-  RequirePositive(spec.wheel_radius_scale[0], "plant.wheel_radius_scale[0] (left)");
-  RequirePositive(spec.wheel_radius_scale[1], "plant.wheel_radius_scale[1] (right)");
-  RequirePositive(spec.track_width_scale, "plant.track_width_scale");
-  RequireNonNegative(spec.wheel_slip_sigma, "plant.wheel_slip_sigma");
+  sim_require::Positive(kOwner, dt_s, "dt_s");
+  sim_require::Positive(kOwner, robot.mass_kg, "robot.mass");
+  sim_require::Positive(kOwner, robot.inertia_kgm2, "robot.inertia");
+  sim_require::Positive(kOwner, robot.wheel_radius_m, "robot.wheel_radius");
+  sim_require::Positive(kOwner, robot.track_width_m, "robot.track_width");
+  sim_require::NonNegative(kOwner, robot.wheel_inertia_kgm2, "robot.wheel_inertia");
+  sim_require::NonNegative(kOwner, robot.linear_damping_Nspm, "robot.linear_damping");
+  sim_require::NonNegative(kOwner, robot.angular_damping_Nms, "robot.angular_damping");
+  sim_require::Positive(kOwner, spec.mass_scale, "plant.mass_scale");
+  sim_require::Positive(kOwner, spec.inertia_scale, "plant.inertia_scale");
+  sim_require::Positive(kOwner, spec.wheel_radius_scale[0], "plant.wheel_radius_scale[0] (left)");
+  sim_require::Positive(kOwner, spec.wheel_radius_scale[1], "plant.wheel_radius_scale[1] (right)");
+  sim_require::Positive(kOwner, spec.track_width_scale, "plant.track_width_scale");
+  sim_require::NonNegative(kOwner, spec.wheel_slip_sigma, "plant.wheel_slip_sigma");
   ValidateMotorParams(motor);
   inductive_ = motor.inductance_H > 0.0;
   if (inductive_) {
-    Require(dt_s * motor.resistance_ohm / motor.inductance_H <= 2.5,
-            "dt_s·motor.resistance/motor.inductance (explicit RK4 on the current)", "<= 2.5",
-            dt_s * motor.resistance_ohm / motor.inductance_H);
+    sim_require::Require(dt_s * motor.resistance_ohm / motor.inductance_H <= 2.5, kOwner,
+                         "dt_s·motor.resistance/motor.inductance (explicit RK4 on the current)",
+                         "<= 2.5", dt_s * motor.resistance_ohm / motor.inductance_H);
   }
   // True geometry and mass matrix (file comment of dynamic_plant.h).
   r_l_ = spec.wheel_radius_scale[0] * robot.wheel_radius_m;
