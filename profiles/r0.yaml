@@ -36,7 +36,7 @@ limits:
   angular_accel_max: 64     # [rad/s²] (α = 2A_r/L = 53 rad/s² with the headroom)
 
 # MATH.md §10: P8's stiff inner loop (a_m = 30 1/s, K_v = 60 N·s/m,
-# K_ω = 0.24 N·m·s, ε by P6's rule) and P9's outer gains for 0.5 m/s
+# K_ω = 0.24 N·m·s, MATH.md §10's ε for R0) and P9's outer gains for 0.5 m/s
 # (ω_n = a_m/5 = 6 rad/s, ζ = 1: K_y = ω_n²/v² = 144, K_h = 2ζω_n = 12, K_x = 2).
 controller:
   period: 0.01              # [s]
@@ -46,7 +46,7 @@ controller:
   reference_bandwidth: 30
   kv: 60
   kw: 0.24
-  epsilon: [63657, 1697.5, 6.349, 0.7778]
+  epsilon: [73.3, 293, 0.158, 0.315]
 
 planner:
   speed: 0.5                # [m/s]
