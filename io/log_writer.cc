@@ -1,5 +1,6 @@
 #include "io/log_writer.h"
 
+#include <charconv>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -43,9 +44,14 @@ void CsvLogWriter::Close() {
 }
 
 namespace {
-// One number, or an empty field when it is not finite.
+// One number (9 significant digits), or an empty field when it is not
+// finite. std::to_chars: no locale, no allocation beyond the row's buffer.
 void Field(std::string* row, double value) {
-  if (std::isfinite(value)) fmt::format_to(std::back_inserter(*row), "{:.9g}", value);
+  if (std::isfinite(value)) {
+    char text[32];
+    const auto end = std::to_chars(text, text + sizeof text, value, std::chars_format::general, 9);
+    row->append(text, end.ptr);
+  }
   row->push_back(',');
 }
 void Empty(std::string* row, int count) { row->append(static_cast<size_t>(count), ','); }
