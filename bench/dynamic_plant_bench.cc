@@ -19,16 +19,21 @@ void Report(benchmark::State& state) {
                                                      benchmark::Counter::kIsRate);
 }
 
+// Steps `plant` at a gentle turn (duties 55 % / 65 %) for the whole timing loop.
+void StepAtConstantDuty(benchmark::State& state, DynamicPlant* plant) {
+  plant->SetDuty({55.0, 65.0});
+  for (auto _ : state) {
+    plant->Step();
+    benchmark::DoNotOptimize(plant->pose());
+    benchmark::DoNotOptimize(plant->wheel_angle_rad());
+  }
+  Report(state);
+}
+
 // DynamicPlant::Step, defaults (quasi-static current), a gentle turn.
 void BM_DynamicPlantStep(benchmark::State& state) {
   DynamicPlant plant({0.0, 0.0, 0.0}, kDt, RobotParams{}, MotorParams{}, PlantSpec{}, 7);
-  plant.SetDuty({55.0, 65.0});
-  for (auto _ : state) {
-    plant.Step();
-    benchmark::DoNotOptimize(plant.pose());
-    benchmark::DoNotOptimize(plant.wheel_angle_rad());
-  }
-  Report(state);
+  StepAtConstantDuty(state, &plant);
 }
 BENCHMARK(BM_DynamicPlantStep);
 
@@ -42,13 +47,7 @@ void BM_DynamicPlantStepImperfect(benchmark::State& state) {
   motor.inductance_H = 0.05;
   motor.coulomb_friction_Nm = 1e-4;
   DynamicPlant plant({0.0, 0.0, 0.0}, kDt, RobotParams{}, motor, spec, 7);
-  plant.SetDuty({55.0, 65.0});
-  for (auto _ : state) {
-    plant.Step();
-    benchmark::DoNotOptimize(plant.pose());
-    benchmark::DoNotOptimize(plant.wheel_angle_rad());
-  }
-  Report(state);
+  StepAtConstantDuty(state, &plant);
 }
 BENCHMARK(BM_DynamicPlantStepImperfect);
 

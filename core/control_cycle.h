@@ -4,8 +4,9 @@
 //
 // The cycle reads encoder counts and camera fixes, estimates the pose with the
 // EKF (odometry alone while the camera is blind), and outputs the desired
-// (v_d, ω_d), which the host applies to the kinematic plant (MRAC and the
-// duty map plug in with issue 4). It never sees the true pose.
+// (v_d, ω_d) and, through the MRAC and the duty map, the wheel duties: a
+// kinematic plant takes the first, the dynamic plant and real motors the
+// second. It never sees the true pose.
 #pragma once
 
 #include <array>
@@ -49,7 +50,7 @@ struct CycleRecord {
   double nis = NAN;              // d² of the last fix gated this cycle (NaN: none)
   Reference reference;
   PoseError error;
-  Twist2 desired;  // (v_d, ω_d) after clamps and wheel saturation
+  Twist2 desired;               // (v_d, ω_d) after clamps and wheel saturation
   WheelPair<double> torque_Nm;  // τ_L, τ_R from the MRAC's F and M (MATH.md §4 eq. 17)
   WheelPair<double> duty_pct;   // duties after the proportional clamp, [-100, 100]
   MracTheta theta{};            // θ̂₁..θ̂₄ (MATH.md §5)
@@ -66,8 +67,8 @@ struct CycleCounters {
   std::int64_t commands_accepted = 0;
   std::int64_t commands_rejected = 0;
   std::int64_t nonfinite_warnings = 0;
-  std::int64_t saturated_cycles = 0;      // a velocity clamp or wheel-speed saturation
-  std::int64_t duty_saturated_cycles = 0; // the duty clamp
+  std::int64_t saturated_cycles = 0;       // a velocity clamp or wheel-speed saturation
+  std::int64_t duty_saturated_cycles = 0;  // the duty clamp
   std::int64_t adapted_cycles = 0;
 };
 

@@ -121,7 +121,7 @@ Planner::Segment Planner::MakeStop() const {
   s.kind = SegmentKind::kVelocity;
   s.v_ramp = RampProfile(reference_.twist.v, 0.0, ramps_.accel_mps2);
   s.w_ramp = RampProfile(reference_.twist.w, 0.0, ramps_.turn_accel_radps2);
-  s.speed = -1.0;  // marks a ramp to rest (it ends)
+  s.to_rest = true;
   return s;
 }
 
@@ -148,8 +148,8 @@ double Planner::SegmentDuration(const Segment& s) const {
     case SegmentKind::kLine:
       return s.trapezoid.duration_s();
     case SegmentKind::kVelocity:
-      return s.speed < 0.0 ? std::max(s.v_ramp.ramp_duration_s(), s.w_ramp.ramp_duration_s())
-                           : INFINITY;  // speed < 0 marks a ramp to rest
+      return s.to_rest ? std::max(s.v_ramp.ramp_duration_s(), s.w_ramp.ramp_duration_s())
+                       : INFINITY;
     default:
       return INFINITY;  // hold, chapter modes and paths end by their own rules
   }
@@ -251,7 +251,6 @@ void Planner::StartVelocity(const Pose2& estimate, double t_s) {
     go.sin_dir = std::sin(go.direction);
     go.v_ramp = RampProfile(turn_first ? 0.0 : v0, v_f, ramps_.accel_mps2);
     go.w_ramp = RampProfile(turn_first ? 0.0 : w0, w_f, ramps_.turn_accel_radps2);
-    go.speed = 0.0;
     PushSegment(go);
   }
   reference_.track = true;
@@ -383,13 +382,12 @@ void Planner::NextSegment(double t_s) {
             ghost_, next.aim ? (can_aim ? std::atan2(aim_dy, aim_dx) : ghost_.h) : next.direction);
         break;
       case SegmentKind::kVelocity:
-        next.anchor = {ghost_.x, ghost_.y, next.speed < 0.0 ? ghost_.h : next.direction};
+        next.anchor = {ghost_.x, ghost_.y, next.to_rest ? ghost_.h : next.direction};
         break;
       default:
         break;
     }
     segment_ = next;
-    segment_t0_ = t_s;
     tau_ = 0.0;
     if (segment_.kind == SegmentKind::kPath) {
       path_hint_ = profile_hint_ = 0;
@@ -447,7 +445,7 @@ bool Planner::KnotPoint(std::int64_t k, Pose2* out) const {
     case SegmentKind::kChapterPoints:
       break;
     case SegmentKind::kVelocity:
-      if (IsStraightVelocity(segment_) && segment_.speed >= 0.0) break;
+      if (IsStraightVelocity(segment_) && !segment_.to_rest) break;
       return false;
     default:
       return false;

@@ -138,6 +138,7 @@ class Planner {
     double turn_sign = 1.0;
     RampProfile v_ramp, w_ramp;  // velocity segments
     double speed = 0.0;          // chapter points: v_r
+    bool to_rest = false;        // velocity segment: a ramp to rest, which ends
     double v0 = 0.0;             // line: speed at its start
     bool aim = false;            // turn / line towards (goal_x, goal_y), rebuilt when it starts
     double goal_x = 0.0, goal_y = 0.0;
@@ -192,7 +193,6 @@ class Planner {
   std::array<Segment, kMaxSegments> queue_{};
   int queue_head_ = 0, queue_size_ = 0;
   Segment segment_;            // running segment
-  double segment_t0_ = 0.0;    // its start time [s]
   double tau_ = 0.0;           // profile time within it [s] (slowed by the leash)
   bool segment_done_ = false;  // a segment that ends by its own rule has ended
   double leash_rate_ = 1.0;    // dτ/dt

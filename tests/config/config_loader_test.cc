@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "config/scenario.h"
+#include "tests/config/test_util.h"
 
 namespace diffctl {
 namespace {
@@ -18,16 +19,7 @@ using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-// The message of the ConfigError that `load` throws ("" and a failure if none).
-std::string ErrorOf(const std::function<void()>& load) {
-  try {
-    load();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no ConfigError thrown";
-  return "";
-}
+using test::ErrorOf;
 
 std::string ConfigErrorOf(const std::string& text) {
   return ErrorOf([&] { LoadConfigText(text, "profiles/a.yaml"); });

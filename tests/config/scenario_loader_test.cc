@@ -12,6 +12,7 @@
 
 #include "config/scenario.h"
 #include "config/schema.h"
+#include "tests/config/test_util.h"
 
 namespace diffctl {
 namespace {
@@ -24,15 +25,7 @@ using ::testing::StartsWith;
 
 constexpr const char* kName = "scenarios/x.yaml";
 
-std::string ErrorOf(const std::function<void()>& load) {
-  try {
-    load();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no ConfigError thrown";
-  return "";
-}
+using test::ErrorOf;
 
 Scenario Load(const std::string& text) { return LoadScenarioText(text, kName, "scenarios"); }
 std::string ScenarioErrorOf(const std::string& text) {
