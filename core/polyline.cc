@@ -42,6 +42,7 @@ bool PolylineTracker::Set(std::span<const Waypoint> points) {
     s_[i] = s_[i - 1] + len;
   }
   num_points_ = n;
+  closed_ = n >= 3 && std::hypot(x_[n - 1] - x_[0], y_[n - 1] - y_[0]) <= 1e-9;
   Reset();
   return true;
 }
@@ -55,18 +56,31 @@ double PolylineTracker::Update(double x_m, double y_m) {
   if (num_points_ < 2 || !std::isfinite(x_m) || !std::isfinite(y_m)) {
     return std::numeric_limits<double>::quiet_NaN();
   }
-  const int last = num_points_ - 2;  // last segment
-  // Window: segments i whose [s_i, s_{i+1}] meets [s_c − behind, s_c + ahead].
+  const int segments = num_points_ - 1;
+  const int last = segments - 1;
+  const double total = s_[num_points_ - 1];
+  // Window: segments whose [s_i, s_{i+1}] meets [s_c − behind, s_c + ahead].
+  // On a closed path the window runs on past the end into the start (and
+  // back before the start into the end): virtual indices j outside
+  // [0, last] stand for segment j mod segments one lap later (earlier).
+  auto seg = [&](int j) { return ((j % segments) + segments) % segments; };
+  auto start_of = [&](int j) {
+    const int lap = (j >= 0 ? j : j - segments + 1) / segments;
+    return s_[seg(j)] + lap * total;
+  };
+  const int j_min = closed_ ? segment_ - segments + 1 : 0;
+  const int j_max = closed_ ? segment_ + segments - 1 : last;
   int lo = segment_;
-  while (lo > 0 && s_[lo] > s_closest_ - behind_m_) --lo;
+  while (lo > j_min && start_of(lo) > s_closest_ - behind_m_) --lo;
   int hi = segment_;
-  while (hi < last && s_[hi + 1] < s_closest_ + ahead_m_) ++hi;
+  while (hi < j_max && start_of(hi + 1) < s_closest_ + ahead_m_) ++hi;
 
   // Closest point: projection τ = clamp((p − a)·u, 0, len) on each segment.
   int best = segment_;
   double best_d2 = std::numeric_limits<double>::infinity();
   double best_tau = 0.0;
-  for (int i = lo; i <= hi; ++i) {
+  for (int j = lo; j <= hi; ++j) {
+    const int i = seg(j);
     const double px = x_m - x_[i], py = y_m - y_[i];
     const double tau = std::fmin(std::fmax(px * ux_[i] + py * uy_[i], 0.0), len_[i]);
     const double ex = px - tau * ux_[i], ey = py - tau * uy_[i];
@@ -80,15 +94,16 @@ double PolylineTracker::Update(double x_m, double y_m) {
   segment_ = best;
   s_closest_ = s_[best] + best_tau;
 
-  // Sign: cross(u, p − c) > 0 to the left; at an interior vertex u is the
-  // bisector direction u_{i−1} + u_i (continuous across the vertex's wedge).
+  // Sign: cross(u, p − c) > 0 to the left; at an interior vertex (every
+  // vertex of a closed path) u is the bisector u_{i−1} + u_i, continuous
+  // across the vertex's wedge.
   double ux = ux_[best], uy = uy_[best];
-  if (best_tau <= 0.0 && best > 0) {
-    ux += ux_[best - 1];
-    uy += uy_[best - 1];
-  } else if (best_tau >= len_[best] && best < last) {
-    ux += ux_[best + 1];
-    uy += uy_[best + 1];
+  if (best_tau <= 0.0 && (best > 0 || closed_)) {
+    ux += ux_[seg(best - 1)];
+    uy += uy_[seg(best - 1)];
+  } else if (best_tau >= len_[best] && (best < last || closed_)) {
+    ux += ux_[seg(best + 1)];
+    uy += uy_[seg(best + 1)];
   }
   const double cx = x_[best] + best_tau * ux_[best], cy = y_[best] + best_tau * uy_[best];
   const double cross = ux * (y_m - cy) - uy * (x_m - cx);

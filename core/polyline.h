@@ -11,6 +11,11 @@
 // The window must be shorter than the path between two passes through a
 // crossing and longer than the path travelled between two Update() calls.
 //
+// A closed polyline (first point == last within 1e-9 m, as for the closed
+// spline of follow_path) has no ends: the window wraps from the last segment
+// to the first, so a robot that laps or overshoots the closing point is
+// measured against the start of the path.
+//
 // Memory for `capacity` points is allocated in the constructor; Set(),
 // Reset() and Update() never allocate.
 #pragma once
@@ -39,8 +44,8 @@ class PolylineTracker {
 
   /// Signed distance [m] from (x, y) [m] to the polyline within the window,
   /// positive to the left; advances the cursor to the closest segment.
-  /// Beyond the ends it is the distance to the end point (signed by the end
-  /// segment's direction); at a vertex the sign follows the bisector of the
+  /// Beyond the ends of an open polyline it is the distance to the end point
+  /// (signed by the end segment's direction); at a vertex the sign follows the bisector of the
   /// two segments. NaN (cursor unchanged) for a non-finite point or no polyline.
   double Update(double x_m, double y_m);
 
@@ -50,12 +55,15 @@ class PolylineTracker {
   double arc_length_m() const { return s_closest_; }
   /// Number of points of the polyline (0 before the first Set).
   int size() const { return num_points_; }
+  /// First point == last point: the window wraps around.
+  bool closed() const { return closed_; }
 
  private:
   int capacity_ = 0;
   double ahead_m_ = 0.5;
   double behind_m_ = 0.1;
   int num_points_ = 0;
+  bool closed_ = false;
   int segment_ = 0;
   double s_closest_ = 0.0;
   std::vector<double> x_, y_;    // points

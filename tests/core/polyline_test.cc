@@ -45,6 +45,46 @@ TEST(PolylineTrackerTest, BeyondTheEndsItIsTheDistanceToTheEndPoint) {
   EXPECT_TRUE(Near(tracker.Update(2.5, 0.0), 0.5, {.abs = 1e-15}));  // straight ahead: 0.5, sign +
 }
 
+// Along the unit square (0,0) → (1,0) → (1,1) → (0,1) → (0,0) in 5 cm steps,
+// stopping 5 cm before the end.
+void WalkTheSquare(PolylineTracker* tracker) {
+  for (int i = 1; i < 80; ++i) {
+    const double s = 0.05 * i;
+    const int side = static_cast<int>(s);
+    const double f = s - side;
+    const double xy[4][2] = {{f, 0.0}, {1.0, f}, {1.0 - f, 1.0}, {0.0, 1.0 - f}};
+    tracker->Update(xy[side][0], xy[side][1]);
+  }
+}
+
+TEST(PolylineTrackerTest, AClosedPathWrapsFromItsEndToItsStart) {
+  PolylineTracker tracker(8, /*window_ahead_m=*/0.5, /*window_behind_m=*/0.1);
+  // A 1 m square, counter-clockwise, closed at (0, 0).
+  ASSERT_TRUE(tracker.Set(std::vector<Waypoint>{P(0, 0), P(1, 0), P(1, 1), P(0, 1), P(0, 0)}));
+  EXPECT_TRUE(tracker.closed());
+  WalkTheSquare(&tracker);
+  EXPECT_EQ(tracker.segment(), 3);
+  // 0.3 m past the closing point along +x, 0.01 m to the left: measured
+  // against the first side, not as 0.3 m beyond the end.
+  EXPECT_TRUE(Near(tracker.Update(0.3, 0.01), 0.01, {.abs = 1e-15}));
+  EXPECT_EQ(tracker.segment(), 0);
+  EXPECT_TRUE(Near(tracker.arc_length_m(), 0.3, {.abs = 1e-15}));
+  // And back again, behind the start: on the last side (heading −y), 0.02 m
+  // to its left, inside the square.
+  tracker.Update(0.05, 0.0);
+  EXPECT_TRUE(Near(tracker.Update(0.02, 0.05), 0.02, {.abs = 1e-15}));
+  EXPECT_EQ(tracker.segment(), 3);
+  // At the closing vertex the sign follows the bisector of the last and the
+  // first side: outside the corner (−0.1, −0.1) is to the right.
+  EXPECT_TRUE(Near(tracker.Update(-0.1, -0.1), -std::hypot(0.1, 0.1), {.abs = 1e-15}));
+  // The same points open (the last one moved): no wrap, distance to the end.
+  ASSERT_TRUE(tracker.Set(std::vector<Waypoint>{P(0, 0), P(1, 0), P(1, 1), P(0, 1), P(0, 0.001)}));
+  EXPECT_FALSE(tracker.closed());
+  WalkTheSquare(&tracker);
+  EXPECT_EQ(tracker.segment(), 3);
+  EXPECT_GT(std::abs(tracker.Update(0.3, 0.01)), 0.29);
+}
+
 TEST(PolylineTrackerTest, VertexSignFollowsTheBisector) {
   PolylineTracker tracker(4);
   // Left turn at (1, 0).
@@ -80,9 +120,11 @@ TEST(PolylineTrackerTest, StaysOnItsBranchThroughAFigureEightCrossing) {
                  y = std::sin(t) * std::cos(t) + offset * dx / speed;
     const double d = tracker.Update(x, y);
     worst = std::max(worst, std::abs(d - offset));
-    // The cursor moves forward only (never jumps to the other branch and back).
-    EXPECT_GE(tracker.segment(), previous_segment) << "k = " << k;
-    EXPECT_LE(tracker.segment() - previous_segment, 1) << "k = " << k;
+    // The cursor moves forward only (never jumps to the other branch and
+    // back); the path is closed, so from the last segment it may wrap to the
+    // first, and at the start it may be on the last one.
+    const int step = (tracker.segment() - previous_segment + n) % n;
+    EXPECT_TRUE(step <= 1 || (k == 0 && step == n - 1)) << "k = " << k << ", step " << step;
     previous_segment = tracker.segment();
     // A global nearest search over all segments, for contrast.
     double global = std::numeric_limits<double>::infinity();
@@ -97,7 +139,7 @@ TEST(PolylineTrackerTest, StaysOnItsBranchThroughAFigureEightCrossing) {
   // The chords sag inside the curve by ≤ h²κ/8 ≈ (0.011)²·2/8 ≈ 3e-5 m (κ ≲ 2 on this
   // curve), and the offset curve's distance to the chords differs from 5 mm by that.
   EXPECT_LT(worst, 5e-5);
-  EXPECT_EQ(tracker.segment(), n - 1);
+  EXPECT_TRUE(tracker.segment() == n - 1 || tracker.segment() == 0) << tracker.segment();
   // Near the crossing the other branch is closer than 5 mm: a global search is wrong there.
   EXPECT_GT(worst_global, 1e-3);
 }
