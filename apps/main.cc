@@ -55,9 +55,9 @@ nlohmann::ordered_json RunSeeds(const diffctl::Scenario& scenario, int seeds) {
   return out;
 }
 
-int RunSim(const std::string& scenario_path, const std::string& log_path,
-           const std::string& summary_path, bool quiet, int seeds) {
-  const diffctl::Scenario scenario = diffctl::LoadScenarioFile(scenario_path);
+int RunSim(const std::string& scenario_path, const std::vector<std::string>& overrides,
+           const std::string& log_path, const std::string& summary_path, bool quiet, int seeds) {
+  const diffctl::Scenario scenario = diffctl::LoadScenarioFile(scenario_path, overrides);
   for (const std::string& w : scenario.warnings) fmt::print(stderr, "diffctl: note: {}\n", w);
   if (seeds > 1) {
     if (!log_path.empty()) throw std::runtime_error("--log writes one run: not with --seeds");
@@ -99,6 +99,7 @@ int main(int argc, char** argv) {
   std::string scenario_path, log_path, summary_path;
   bool quiet = false;
   int seeds = 1;
+  std::vector<std::string> overrides;
   CLI::App* sim = app.add_subcommand("sim",
                                      "Run a scenario in lockstep (simulated time, deterministic) "
                                      "and print its summary as JSON.");
@@ -107,6 +108,10 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   sim->add_option("--log", log_path, "Write the per-cycle log (CSV, DESIGN.md §7) to FILE.csv");
   sim->add_option("--summary", summary_path, "Write the summary (JSON, DESIGN.md §8) to FILE.json");
+  sim->add_option("--set", overrides,
+                  "Override a key of the scenario or its config, SECTION.KEY=VALUE (VALUE in YAML), "
+                  "e.g. --set controller.adaptive=false --set plant.mass_scale=1.5; repeatable, "
+                  "applied after the file, checked like the file");
   sim->add_flag("-q,--quiet", quiet, "Do not print the summary on stdout");
   sim->add_option("--seeds", seeds,
                   "Run N consecutive seeds (from the scenario's) on all cores and summarise each "
@@ -128,7 +133,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   try {
-    if (sim->parsed()) return RunSim(scenario_path, log_path, summary_path, quiet, seeds);
+    if (sim->parsed()) return RunSim(scenario_path, overrides, log_path, summary_path, quiet, seeds);
     if (check->parsed()) {
       if (check_config) {
         diffctl::LoadConfigFile(check_path);

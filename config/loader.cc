@@ -13,6 +13,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -90,8 +91,10 @@ std::string Got(const YAML::Node& node) {
   return text;
 }
 
+// "<file>:<line>: <text>"; line 0 (a command-line --set) gives "<file>: <text>".
 [[noreturn]] void FailPlain(std::string_view file, int line, std::string_view text) {
-  throw ConfigError(std::string(file) + ":" + std::to_string(line) + ": " + std::string(text));
+  throw ConfigError(std::string(file) + (line > 0 ? ":" + std::to_string(line) : std::string()) +
+                    ": " + std::string(text));
 }
 
 // "<file>:<line>: <key>: <what> (got <got>; allowed: <allowed>)"
@@ -791,8 +794,60 @@ std::string ResolveConfigPath(const std::string& config, const std::string& base
   FailPlain(file, line, "config: file not found (got " + config + "; tried: " + list + ")");
 }
 
+// One `--set KEY=VALUE`: KEY a dotted config or scenario key
+// (controller.adaptive, plant.mass_scale, runtime.priorities.control), VALUE
+// YAML (false, 1.5, [0.1, 0.2]); checked like the same key in a file.
+void ApplyOverride(LoadState* st, const std::string& assignment) {
+  const std::string origin = "--set " + assignment;
+  const std::size_t eq = assignment.find('=');
+  const std::string key = assignment.substr(0, eq);
+  std::vector<std::string> parts;
+  for (std::size_t start = 0;;) {
+    const std::size_t dot = key.find('.', start);
+    parts.push_back(key.substr(start, dot - start));
+    if (dot == std::string::npos) break;
+    start = dot + 1;
+  }
+  const bool well_formed = eq != std::string::npos && parts.size() >= 2 &&
+                           std::none_of(parts.begin(), parts.end(),
+                                        [](const std::string& p) { return p.empty(); });
+  if (!well_formed) {
+    FailPlain(origin, 0,
+              "expected SECTION.KEY=VALUE, e.g. controller.adaptive=false or plant.mass_scale=1.5");
+  }
+  YAML::Node value;
+  try {
+    value = YAML::Load(assignment.substr(eq + 1));
+  } catch (const YAML::Exception& e) {
+    FailPlain(origin, 0, "the value is not YAML: " + std::string(e.msg));
+  }
+  std::vector<std::string_view> sections = SectionNames(KeyScope::kConfig);
+  for (std::string_view section : SectionNames(KeyScope::kScenario)) sections.push_back(section);
+  if (std::find(sections.begin(), sections.end(), parts[0]) == sections.end()) {
+    FailPlain(origin, 0, "unknown section '" + parts[0] + "' (known: " + Join(sections) + ")");
+  }
+  YAML::Node node = value;
+  for (std::size_t i = parts.size() - 1; i >= 1; --i) {
+    YAML::Node map(YAML::NodeType::Map);
+    map[parts[i]] = node;
+    node = map;
+  }
+  const std::string file = st->file;
+  st->file = origin;
+  try {
+    ApplyMap(st, node, parts[0], origin, 0);
+  } catch (const ConfigError& e) {
+    // The value's own YAML marks say line 1 of the one-line text: drop it.
+    std::string what = e.what();
+    const std::string with_line = origin + ":1: ";
+    if (what.starts_with(with_line)) what = origin + ": " + what.substr(with_line.size());
+    throw ConfigError(what);
+  }
+  st->file = file;
+}
+
 Scenario LoadScenario(const std::string& text, const std::string& name,
-                      const std::string& base_dir) {
+                      const std::string& base_dir, std::span<const std::string> overrides) {
   LoadState st;
   st.file = name;
   st.scenario.path = name;
@@ -862,6 +917,7 @@ Scenario LoadScenario(const std::string& text, const std::string& name,
       FailPlain(name, line, "unknown key '" + k + "' (known top-level keys: " + Join(top) + ")");
     }
   }
+  for (const std::string& assignment : overrides) ApplyOverride(&st, assignment);
 
   CheckCrossKeys(st);
   if (commands.IsDefined()) ParseCommands(&st, commands, commands_line);
@@ -915,14 +971,14 @@ Params LoadConfigFile(const std::string& path, std::vector<std::string>* warning
 }
 
 Scenario LoadScenarioText(const std::string& text, const std::string& name,
-                          const std::string& base_dir) {
-  return LoadScenario(text, name, base_dir);
+                          const std::string& base_dir, std::span<const std::string> overrides) {
+  return LoadScenario(text, name, base_dir, overrides);
 }
 
-Scenario LoadScenarioFile(const std::string& path) {
+Scenario LoadScenarioFile(const std::string& path, std::span<const std::string> overrides) {
   const std::string text = ReadOrThrow(path, "scenario");
   const std::string base_dir = fs::path(path).parent_path().string();
-  return LoadScenario(text, path, base_dir);
+  return LoadScenario(text, path, base_dir, overrides);
 }
 
 }  // namespace diffctl

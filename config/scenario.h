@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <stdexcept>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -57,13 +58,16 @@ Params LoadConfigFile(const std::string& path, std::vector<std::string>* warning
 /// Loads a scenario: its `config:` (tried relative to the scenario file's
 /// directory, then the current directory, then DIFFCTL_SOURCE_DIR), then its
 /// overrides (merged key by key), plant, vision, commands (each checked with
-/// ValidateCommand) and events. Fills `warnings`. Throws ConfigError.
-Scenario LoadScenarioFile(const std::string& path);
+/// ValidateCommand) and events, then `overrides` in order: "SECTION.KEY=VALUE"
+/// (`diffctl sim --set`), VALUE in YAML, checked like the key in a file.
+/// Fills `warnings`. Throws ConfigError.
+Scenario LoadScenarioFile(const std::string& path, std::span<const std::string> overrides = {});
 
 /// Same, from text; `name` stands for the file in messages and `base_dir`
 /// resolves a relative `config:`.
 Scenario LoadScenarioText(const std::string& text, const std::string& name,
-                          const std::string& base_dir);
+                          const std::string& base_dir,
+                          std::span<const std::string> overrides = {});
 Params LoadConfigText(const std::string& text, const std::string& name);
 Params LoadConfigText(const std::string& text, const std::string& name,
                       std::vector<std::string>* warnings);

@@ -6,7 +6,8 @@
 // EKF (odometry alone while the camera is blind), and outputs the desired
 // (v_d, ω_d) and, through the MRAC and the duty map, the wheel duties: a
 // kinematic plant takes the first, the dynamic plant and real motors the
-// second. It never sees the true pose.
+// second. It never sees the true pose, unless a simulation asks for perfect
+// state (CycleInput::pose_override).
 #pragma once
 
 #include <array>
@@ -34,6 +35,9 @@ struct CycleInput {
   std::span<const Command> commands;  // received since the last cycle, oldest first
   bool halt = false;                  // the halt flag: honoured first, whatever is queued
   const SupervisorDecision* supervisor = nullptr;  // decision of the last supervisor step
+  // Simulation only (plant.perfect_state): the pose the controller uses
+  // instead of the EKF's estimate; the EKF still runs (ekf() has its estimate).
+  const Pose2* pose_override = nullptr;
 };
 
 /// Everything one cycle used and produced (a log row, a telemetry frame).
@@ -114,6 +118,7 @@ class ControlCycle {
   CycleCounters counters_;
   Message last_rejection_;
   Pose2 last_estimate_;
+  Twist2 prev_accel_;
 };
 
 }  // namespace diffctl

@@ -170,6 +170,8 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
       in.fixes = fixes;
       in.commands = due;
       in.supervisor = have_decision ? &decision : nullptr;
+      const Pose2 truth_now = true_pose();
+      if (scenario.plant.perfect_state) in.pose_override = &truth_now;
       const CycleRecord& r = cycle.Step(in);
       have_decision = false;
       if (cycle.counters().commands_rejected != rejected_before) {
@@ -220,9 +222,10 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
         err_y.Add(r.error.y);
         err_h.Add(r.error.h);
       }
-      const double e_xy = std::hypot(r.estimate.x - truth.x, r.estimate.y - truth.y);
+      const Pose2 filtered = cycle.ekf().pose();  // r.estimate is the truth with perfect_state
+      const double e_xy = std::hypot(filtered.x - truth.x, filtered.y - truth.y);
       est_xy.Add(e_xy);
-      est_h.Add(WrapAngle(truth.h - r.estimate.h));
+      est_h.Add(WrapAngle(truth.h - filtered.h));
       summary.ekf_max_error_xy_m = std::max(summary.ekf_max_error_xy_m, e_xy);
       for (const auto& [t0, t1] : blackouts) {
         if (t >= t0 && t < t1) {

@@ -20,6 +20,10 @@ struct PlantSpec {
   double track_width_scale = 1.0;
   double wheel_slip_sigma = 0.0;  // per physics step, multiplicative
   Pose2 initial_pose;
+  // The controller is given the true pose instead of the EKF's estimate
+  // (controller evaluation; the encoders still measure the speeds and the
+  // EKF still runs and is scored).
+  bool perfect_state = false;
 };
 
 /// The simulated overhead camera.

@@ -40,6 +40,10 @@ check "out-of-range command names the limit" "grep -q 'limits.v_max' '$tmp/err'"
 check "check accepts a good scenario" "[ $? -eq 0 ] && grep -q ': ok' '$tmp/out'"
 "$bin" check --config profiles/rac.yaml > "$tmp/out" 2>&1
 check "check --config accepts rac.yaml" "[ $? -eq 0 ]"
+"$bin" sim scenarios/demo/straight_offset.yaml --set controller.kx=2.5 --set plant.initial_pose="[0, 0.2, 0]" -q --summary "$tmp/set.json"
+check "sim --set runs" "[ $? -eq 0 ] && grep -q '\"rms_cross_track_m\"' '$tmp/set.json'"
+"$bin" sim scenarios/demo/straight_offset.yaml --set controller.kx=-1 > "$tmp/out" 2> "$tmp/err"
+check "sim --set with a bad value exits non-zero and names the key" "[ $? -ne 0 ] && grep -q -- '--set controller.kx=-1: controller.kx: out of range' '$tmp/err'"
 "$bin" sim /nonexistent.yaml > "$tmp/out" 2>&1
 check "missing file exits non-zero" "[ $? -ne 0 ]"
 

@@ -189,6 +189,40 @@ TEST(ScenarioLoader, OverridesAreValidatedLikeTheConfig) {
       "scenarios/x.yaml:2: controller.kx: out of range (got -1; allowed: 0 < kx <= 100 [1/s])");
 }
 
+TEST(ScenarioLoader, SetOverridesGoOverTheFileAndAreChecked) {
+  const std::string text = "controller: {kx: 3}\nplant: {model: dynamic}\n";
+  auto load = [&](std::vector<std::string> sets) {
+    return LoadScenarioText(text, kName, "scenarios", sets);
+  };
+  const Scenario s = load({"controller.kx=5", "controller.adaptive=false", "plant.mass_scale=1.5",
+                           "controller.epsilon=[1, 2, 3, 4]", "plant.perfect_state=true"});
+  EXPECT_EQ(s.params.controller.kx, 5.0);  // later wins over the file
+  EXPECT_FALSE(s.params.controller.adaptive);
+  EXPECT_EQ(s.plant.mass_scale, 1.5);
+  EXPECT_EQ(s.params.controller.epsilon, (std::array<double, 4>{1, 2, 3, 4}));
+  EXPECT_TRUE(s.plant.perfect_state);
+  EXPECT_EQ(s.plant.model, PlantModel::kDynamic);  // untouched keys stay
+  EXPECT_EQ(load({"runtime.priorities.control=42"}).params.runtime.priorities[0], 42);
+  // In order: the last of two wins.
+  EXPECT_EQ(load({"controller.kx=5", "controller.kx=6"}).params.controller.kx, 6.0);
+
+  auto error = [&](const std::string& set) { return ErrorOf([&] { load({set}); }); };
+  EXPECT_EQ(error("controller.kx=-1"),
+            "--set controller.kx=-1: controller.kx: out of range (got -1; allowed: 0 < kx <= 100 [1/s])");
+  EXPECT_THAT(error("controller.kq=1"),
+              AllOf(StartsWith("--set controller.kq=1: unknown key 'controller.kq'"),
+                    HasSubstr("adaptive")));
+  EXPECT_THAT(error("kx=1"), StartsWith("--set kx=1: expected SECTION.KEY=VALUE"));
+  EXPECT_THAT(error("controller.kx"), StartsWith("--set controller.kx: expected SECTION.KEY=VALUE"));
+  EXPECT_THAT(error("controller..kx=1"), StartsWith("--set controller..kx=1: expected"));
+  EXPECT_THAT(error("nosuch.kx=1"),
+              AllOf(StartsWith("--set nosuch.kx=1: unknown section 'nosuch'"), HasSubstr("plant")));
+  EXPECT_THAT(error("plant.mass_scale=[1"),
+              StartsWith("--set plant.mass_scale=[1: the value is not YAML"));
+  EXPECT_THAT(error("controller.adaptive=maybe"),
+              StartsWith("--set controller.adaptive=maybe: controller.adaptive: expected true or false"));
+}
+
 TEST(ScenarioLoader, AllOrNothing) {
   Scenario s;
   s.duration_s = 3.0;
