@@ -313,6 +313,11 @@ std::vector<KeySpec> BuildSchema() {
   k.push_back(
       MakeKey(DIFFCTL_FIELD(params.controller.epsilon),
               {"controller.epsilon", "", Closed(0, 1e9), "adaptation gains ε₁..ε₄", kMrac}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.adaptation_filter_s),
+                      {"controller.adaptation_filter", "s", Closed(0, 10),
+                       "τ_f, low-pass applied alike to the errors and regressors that adapt θ̂ "
+                       "(rejects encoder quantisation); 0 = off",
+                       kMrac}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.theta_min),
                       {"controller.theta_min", "", Closed(0, 1e9),
                        "lower bounds of θ₁..θ₄; auto: [0.25, 0, 0.25, 0] × nominal", kMrac}));
@@ -498,6 +503,11 @@ std::vector<KeySpec> BuildSchema() {
   k.push_back(
       MakeKey(DIFFCTL_FIELD(plant.initial_pose),
               {"plant.initial_pose", "m, m, rad", Closed(-1e4, 1e4), "[x, y, h] at t = 0", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(plant.perfect_state),
+                      {"plant.perfect_state", "", {},
+                       "the controller gets the true pose instead of the EKF's estimate "
+                       "(controller evaluation; speeds still from the encoders)",
+                       kNow}));
 
   // vision (scenario only): the simulated camera.
   k.push_back(MakeKey(DIFFCTL_FIELD(vision.enabled),

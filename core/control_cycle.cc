@@ -20,6 +20,7 @@ void ControlCycle::Start(const Pose2& initial_estimate, const EncoderReading& en
   reader_.Reset(encoders);
   ekf_.Reset(initial_estimate, encoders.t_s);
   ResetMrac(mrac_params_, &mrac_, 0.0, 0.0);
+  prev_accel_ = {};
   last_estimate_ = initial_estimate;
   started_ = true;
 }
@@ -73,7 +74,7 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
       }
     }
   }
-  const Pose2 filtered = ekf_.pose();
+  const Pose2 filtered = in.pose_override != nullptr ? *in.pose_override : ekf_.pose();
   ok = ok && IsFinite(filtered);
   const Pose2 estimate = ok ? filtered : last_estimate_;
 
@@ -129,8 +130,13 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   MracInput mi;
   mi.v_c = r.desired.v;
   mi.w_c = r.desired.w;
-  mi.a_ref = halted ? 0.0 : r.reference.accel.v;
-  mi.alpha_ref = halted ? 0.0 : r.reference.accel.w;
+  // The planner's accel is the difference of its interval averages one tick
+  // ahead, (v̄_r,k+1 − v̄_r,k)/T ≈ v̇_r(t_k + T); the mean with the previous
+  // one, (v̄_r,k+1 − v̄_r,k−1)/2T ≈ (v_r(t_k+1) − v_r(t_k))/T, is the
+  // acceleration over the coming interval that P3's ghost needs.
+  mi.a_ref = halted ? 0.0 : 0.5 * (r.reference.accel.v + prev_accel_.v);
+  mi.alpha_ref = halted ? 0.0 : 0.5 * (r.reference.accel.w + prev_accel_.w);
+  prev_accel_ = halted ? Twist2{} : r.reference.accel;
   mi.v_enc = motion.twist.v;
   mi.w_enc = motion.twist.w;
   mi.halted = halted;

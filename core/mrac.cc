@@ -45,6 +45,7 @@ MracParams MakeMracParams(const RobotParams& robot, const MotorParams& motor,
   p.kw = controller.kw;
   p.epsilon = controller.epsilon;
   p.normalisation_time_s = 0.2;  // τ_n, MATH.md §10 P6
+  p.adaptation_filter_s = controller.adaptation_filter_s;
   p.adaptive = controller.adaptive;
   p.theta_nominal = MracThetaFromModel(robot, motor);
   p.geometry = robot.geometry();
@@ -62,6 +63,8 @@ MracParams MakeMracParams(const RobotParams& robot, const MotorParams& motor,
   Require(std::isfinite(p.accel_max_mps2) && p.accel_max_mps2 > 0.0 &&
               std::isfinite(p.angular_accel_max_radps2) && p.angular_accel_max_radps2 > 0.0,
           "accel limits must be > 0");
+  Require(std::isfinite(p.adaptation_filter_s) && p.adaptation_filter_s >= 0.0,
+          "adaptation_filter_s must be >= 0");
   Require(std::isfinite(p.kv) && p.kv >= 0.0 && std::isfinite(p.kw) && p.kw >= 0.0,
           "kv, kw must be >= 0");
   Require(AllFinite(p.epsilon) && AllFinite(p.theta_nominal) && AllFinite(p.theta_min) &&
@@ -88,6 +91,8 @@ void ResetMrac(const MracParams& params, MracState* state, double v_mps, double 
   state->v_m = state->v_m_prev = v_mps;
   state->w_m = state->w_m_prev = w_radps;
   state->saturated_prev = false;
+  state->e_v_f = state->e_w_f = 0.0;
+  state->phi_f = {};
   if (!params.adaptive) state->theta_hat = params.theta_nominal;
 }
 
@@ -104,10 +109,12 @@ MracOutput MracStep(const MracParams& params, MracState* state, const MracInput&
   const MracTheta& th = params.adaptive ? state->theta_hat : params.theta_nominal;
 
   // Ghost accelerations with feed-forward (P3).
-  const double a_v =
-      Sat(in.a_ref + params.reference_bandwidth * (in.v_c - state->v_m), params.accel_max_mps2);
-  const double a_w = Sat(in.alpha_ref + params.reference_bandwidth * (in.w_c - state->w_m),
-                         params.angular_accel_max_radps2);
+  const double a_v = Sat(
+      in.a_ref + params.reference_bandwidth * (in.v_c - state->v_m - 0.5 * T * in.a_ref),
+      params.accel_max_mps2);
+  const double a_w = Sat(
+      in.alpha_ref + params.reference_bandwidth * (in.w_c - state->w_m - 0.5 * T * in.alpha_ref),
+      params.angular_accel_max_radps2);
   // Like-with-like errors (P4): the encoder average against the ghost's.
   const double e_v = in.v_enc - 0.5 * (state->v_m + state->v_m_prev);
   const double e_w = in.w_enc - 0.5 * (state->w_m + state->w_m_prev);
@@ -129,15 +136,26 @@ MracOutput MracStep(const MracParams& params, MracState* state, const MracInput&
   MracTheta next = th;
   const bool freeze = !params.adaptive || in.halted || in.reference_stationary ||
                       in.last_cycle_saturated || state->saturated_prev || duty.saturated;
+  MracTheta phi_f{};
+  double ev_f = 0.0, ew_f = 0.0;
   if (!freeze) {
+    // e and φ through the same low-pass (τ_f): the encoder's quantisation
+    // noise in e (a count is a step of the measured speed and its opposite a
+    // cycle later) otherwise correlates with φ through the loop and biases θ̂.
+    const double lp = T / (params.adaptation_filter_s + T);
+    const MracTheta phi_now{a_v, vbar, a_w, wbar};
+    for (int i = 0; i < 4; ++i) phi_f[i] = state->phi_f[i] + lp * (phi_now[i] - state->phi_f[i]);
+    ev_f = state->e_v_f + lp * (e_v - state->e_v_f);
+    ew_f = state->e_w_f + lp * (e_w - state->e_w_f);
     const MracTheta& eps = params.epsilon;
     const double tn = params.normalisation_time_s;
-    const double n_v = 1.0 + tn * (eps[0] * a_v * a_v + eps[1] * vbar * vbar) / (params.kv + th[1]);
-    const double n_w = 1.0 + tn * (eps[2] * a_w * a_w + eps[3] * wbar * wbar) / (params.kw + th[3]);
-    const MracTheta phi{a_v, vbar, a_w, wbar};
-    const MracTheta e_over_n{e_v / n_v, e_v / n_v, e_w / n_w, e_w / n_w};
+    const double n_v =
+        1.0 + tn * (eps[0] * phi_f[0] * phi_f[0] + eps[1] * phi_f[1] * phi_f[1]) / (params.kv + th[1]);
+    const double n_w =
+        1.0 + tn * (eps[2] * phi_f[2] * phi_f[2] + eps[3] * phi_f[3] * phi_f[3]) / (params.kw + th[3]);
+    const MracTheta e_over_n{ev_f / n_v, ev_f / n_v, ew_f / n_w, ew_f / n_w};
     for (int i = 0; i < 4; ++i) {
-      next[i] = std::clamp(th[i] - T * eps[i] * e_over_n[i] * phi[i], params.theta_min[i],
+      next[i] = std::clamp(th[i] - T * eps[i] * e_over_n[i] * phi_f[i], params.theta_min[i],
                            params.theta_max[i]);
     }
     if (!AllFinite(next)) {  // only with a denominator K + θ̂ ≤ 0 (invalid params)
@@ -147,8 +165,12 @@ MracOutput MracStep(const MracParams& params, MracState* state, const MracInput&
     }
   }
 
-  // Commit: ghost advances after use, θ̂, saturation memory.
+  // Commit: ghost advances after use, θ̂, the adaptation filter (restarting
+  // from zero after a frozen cycle), saturation memory.
   state->theta_hat = next;
+  state->phi_f = phi_f;
+  state->e_v_f = ev_f;
+  state->e_w_f = ew_f;
   state->v_m_prev = state->v_m;
   state->w_m_prev = state->w_m;
   state->v_m += T * a_v;

@@ -41,6 +41,7 @@ struct MracParams {
   double kw = 2.4e-3;                           // K_ω [N·m·s]
   MracTheta epsilon{110.0, 6.0, 0.01, 1.3e-3};  // ε₁..ε₄ (units: θ_i/(e·φ_i·s))
   double normalisation_time_s = 0.2;            // τ_n of P6; 0 turns the normalisation off (n = 1)
+  double adaptation_filter_s = 0.05;            // τ_f: e and φ low-passed alike before adapting; 0 = off
   bool adaptive = true;                         // false: θ̂ stays at nominal
   MracTheta theta_nominal{};                    // θ̂(0)
   MracTheta theta_min{};                        // projection box Π_box
@@ -49,7 +50,7 @@ struct MracParams {
   MotorParams motor;       // for the duty map
 };
 
-/// Resolves MracParams from the configuration: T_c, a_m, K_v, K_ω, ε and
+/// Resolves MracParams from the configuration: T_c, a_m, K_v, K_ω, ε, τ_f and
 /// `adaptive` from `controller`; A_v, A_ω from `limits` (accel_max,
 /// angular_accel_max); θ nominal from MracThetaFromModel; the box from
 /// theta_min/theta_max or, when nullopt, [0.25, 4]×nominal for θ₁, θ₃ and
@@ -68,6 +69,9 @@ struct MracState {
   double w_m_prev = 0.0;        // ω_m,k−1
   MracTheta theta_hat{};        // θ̂
   bool saturated_prev = false;  // the previous Step's duties were clamped
+  double e_v_f = 0.0;  // e_v, e_ω and φ low-passed with τ_f (for the θ̂ update)
+  double e_w_f = 0.0;
+  MracTheta phi_f{};
 };
 
 /// A fresh state: the ghost at (v, ω) [m/s, rad/s] (also as its previous
@@ -75,14 +79,15 @@ struct MracState {
 MracState MakeMracState(const MracParams& params, double v_mps = 0.0, double w_radps = 0.0);
 
 /// Restart at a known speed (after a halt, say): the ghost jumps to (v, ω),
-/// also as its previous value; θ̂ is kept (set to nominal if !adaptive).
+/// also as its previous value, and the adaptation filter restarts from zero;
+/// θ̂ is kept (set to nominal if !adaptive).
 void ResetMrac(const MracParams& params, MracState* state, double v_mps, double w_radps);
 
 /// One cycle's inputs.
 struct MracInput {
-  double v_c = 0.0;                   // [m/s] from the kinematic law
+  double v_c = 0.0;                   // [m/s] from the kinematic law, for the coming interval
   double w_c = 0.0;                   // [rad/s]
-  double a_ref = 0.0;                 // ā_r = (v_r(t+T) − v_r(t))/T [m/s²] (P3)
+  double a_ref = 0.0;                 // ā_r, the reference's acceleration over the coming interval [m/s²] (P3)
   double alpha_ref = 0.0;             // ᾱ_r [rad/s²]
   double v_enc = 0.0;                 // encoder speed averaged over the last interval [m/s] (P4)
   double w_enc = 0.0;                 // [rad/s]
@@ -114,13 +119,19 @@ struct MracOutput {
 };
 
 /// One control cycle, MATH.md §5 + §10 P3–P7:
-///   a_v = sat(ā_r + a_m(v_c − v_m), ±A_v),  a_ω = sat(ᾱ_r + a_m(ω_c − ω_m), ±A_ω)
+///   a_v = sat(ā_r + a_m(v_c − v_m − ½T ā_r), ±A_v),  a_ω likewise
+///     (v_c is the law's command for the coming interval, like the planner's
+///     reference twist, so it is compared with the ghost's own average over
+///     that interval under the feed-forward, v_m + ½T ā_r; see docs/dynamics.md)
 ///   e_v = v_enc − ½(v_m,k + v_m,k−1),       e_ω likewise                (P4)
 ///   v̄_m = v_m + ½T a_v,                    ω̄_m likewise                (P5)
 ///   F = θ̂₁a_v + θ̂₂v̄_m − K_v e_v,           M = θ̂₃a_ω + θ̂₄ω̄_m − K_ω e_ω
 ///   τ = eq. 17 inverted, duties = DutiesFromWheelTorques (MATH.md §4)
-///   θ̂ ← Π_box[θ̂ − T ε∘e∘φ/n], φ = (a_v, v̄_m, a_ω, ω̄_m),
-///     n_v = 1 + τ_n(ε₁a_v² + ε₂v̄_m²)/(K_v + θ̂₂), n_ω = 1 + τ_n(ε₃a_ω² + ε₄ω̄_m²)/(K_ω + θ̂₄) (P6)
+///   θ̂ ← Π_box[θ̂ − T ε∘e_f∘φ_f/n], φ = (a_v, v̄_m, a_ω, ω̄_m), e_f and φ_f
+///     being e and φ through the same first-order low-pass x_f += T/(τ_f + T)·(x − x_f)
+///     (restarting from zero after a frozen cycle, so nothing of a frozen
+///     stretch leaks in), and n_v, n_ω below on φ_f,
+///     n_v = 1 + τ_n(ε₁φ_f1² + ε₂φ_f2²)/(K_v + θ̂₂), n_ω = 1 + τ_n(ε₃φ_f3² + ε₄φ_f4²)/(K_ω + θ̂₄) (P6)
 ///   then v_m += T a_v, ω_m += T a_ω.
 /// The θ̂ update is skipped (P7) when !adaptive, halted, reference_stationary,
 /// last_cycle_saturated, or the duties were clamped this cycle or the last

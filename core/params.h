@@ -78,6 +78,7 @@ struct ControllerParams {
   double kv = 2.4;                      // K_v [N·s/m]
   double kw = 2.4e-3;                   // K_ω [N·m·s]
   std::array<double, 4> epsilon{110.0, 6.0, 0.01, 1.3e-3};  // adaptation gains ε₁..ε₄
+  double adaptation_filter_s = 0.05;  // τ_f: e and φ low-passed alike for adaptation; 0 = off
   std::optional<std::array<double, 4>> theta_min;  // nullopt = [0.25, 0.25·0, ...]×nominal
   std::optional<std::array<double, 4>> theta_max;  // nullopt = 4×nominal
 };

@@ -53,6 +53,7 @@ controller:
   kv: 2.4                                 # [N·s/m] K_v, speed error gain
   kw: 0.0024                              # [N·m·s] K_ω, turn-rate error gain
   epsilon: [110, 6, 0.01, 0.0013]         # [-] adaptation gains ε₁..ε₄
+  adaptation_filter: 0.05                # [s] τ_f: e and φ low-passed alike for adaptation; 0 = off
   theta_min: auto                         # [-] lower bounds of θ₁..θ₄; auto: [0.25, 0, 0.25, 0] × nominal
   theta_max: auto                         # [-] upper bounds of θ₁..θ₄; auto: 4 × nominal
 

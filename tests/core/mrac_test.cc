@@ -260,6 +260,10 @@ LyapunovRun RunLyapunov(double T) {
   MracParams p = R0Params(true);
   p.period_s = T;
   p.normalisation_time_s = 0.0;
+  // W is the Lyapunov function of MATH.md §5's law: the plain gradient on e
+  // and φ. The adaptation filter τ_f (a noise measure of the discrete loop)
+  // is off here; its own test is AdaptationFilterRemovesTheQuantisationBias.
+  p.adaptation_filter_s = 0.0;
   for (int i = 0; i < 4; ++i) {
     p.theta_min[i] = 0.01 * p.theta_nominal[i];
     p.theta_max[i] = 100.0 * p.theta_nominal[i];
@@ -384,6 +388,7 @@ TEST(MracTest, ProjectionKeepsThetaInBox) {
   MracParams p = R0Params(true);
   p.epsilon = {1e7, 1e7, 1e5, 1e5};  // absurd gains: every step would leave the box
   p.normalisation_time_s = 0.0;
+  p.adaptation_filter_s = 0.0;  // raw i.i.d. errors, so that both bounds are reached
   MracState s = MakeMracState(p, 0.0, 0.0);
   std::mt19937_64 rng(0x3ac'0001);
   std::uniform_real_distribution<double> speed(-0.5, 0.5), turn(-3.0, 3.0), err(-0.05, 0.05);
