@@ -13,7 +13,7 @@ enum class PlantModel { kKinematic, kDynamic };
 
 /// The true robot. Every scale is true value / model value.
 struct PlantSpec {
-  PlantModel model = PlantModel::kKinematic;  // dynamic arrives with issue 4
+  PlantModel model = PlantModel::kDynamic;  // kinematic: the ideal unicycle, for analytic tests
   double mass_scale = 1.0;
   double inertia_scale = 1.0;
   std::array<double, 2> wheel_radius_scale{1.0, 1.0};  // [left, right]

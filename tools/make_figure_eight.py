@@ -2,7 +2,11 @@
 """Writes a figure-eight (lemniscate of Gerono, x = a sin t, y = a sin t cos t)
 as follow_path points about `spacing` apart in arc length, for scenario files.
 
-usage: tools/make_figure_eight.py A SPACING LAPS  > points.txt
+usage: tools/make_figure_eight.py A SPACING LAPS [DECIMALS]  > points.txt
+
+DECIMALS (default 6) rounds the coordinates; closely spaced points need more:
+rounding by δ puts noise of about δ/spacing² into the spline's curvature
+(1e-6 m at 2 mm: 0.25 1/m), which a precise tracker then follows.
 """
 import math
 import sys
@@ -35,6 +39,7 @@ def figure_eight(a, spacing, laps):
 
 if __name__ == "__main__":
     a, spacing, laps = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
+    decimals = int(sys.argv[4]) if len(sys.argv) > 4 else 6
     points, length = figure_eight(a, spacing, laps)
     print(f"# lemniscate of Gerono, a = {a} m, lap length {length:.4f} m, {laps} lap(s), {len(points)} points")
-    print("    points: [" + ", ".join(f"[{x:.6f}, {y:.6f}]" for x, y in points) + "]")
+    print("    points: [" + ", ".join(f"[{x:.{decimals}f}, {y:.{decimals}f}]" for x, y in points) + "]")

@@ -6,7 +6,7 @@ duration: 30.0
 seed: 1
 config: profiles/rac.yaml
 plant:
-  model: kinematic
+  model: dynamic
   initial_pose: [0.0, 0.0, 0.785398]
 commands:
   - t: 0.0

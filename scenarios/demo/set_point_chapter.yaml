@@ -6,7 +6,7 @@ seed: 1
 config: profiles/rac.yaml
 planner: {mode: chapter}
 plant:
-  model: kinematic
+  model: dynamic
   initial_pose: [-0.8, -0.4, 0.0]
 commands:
   - {t: 0.0, cmd: set_point, x: 0.0, y: 0.0}

@@ -5,6 +5,6 @@ duration: 40.0
 seed: 1
 config: profiles/rac.yaml
 plant:
-  model: kinematic
+  model: dynamic
 commands:
   - {t: 0.0, cmd: set_trajectory, points: [[1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0, 0.0]]}

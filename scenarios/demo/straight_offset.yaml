@@ -5,7 +5,7 @@ duration: 20.0
 seed: 1
 config: profiles/rac.yaml
 plant:
-  model: kinematic
+  model: dynamic
   initial_pose: [-1.5, 0.05, 0.1]
 commands:
   - {t: 0.0, cmd: follow_path, v: 0.2, points: [[-1.5, 0.0], [2.0, 0.0]]}

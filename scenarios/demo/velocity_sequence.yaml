@@ -5,7 +5,7 @@ duration: 16.0
 seed: 1
 config: profiles/rac.yaml
 plant:
-  model: kinematic
+  model: dynamic
 commands:
   - {t: 0.0, cmd: set_velocity, v: 0.2, angle: 0.0}
   - {t: 4.0, cmd: set_velocity, v: 0.2, angle: 1.3}

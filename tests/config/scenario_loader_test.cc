@@ -58,7 +58,8 @@ TEST(ScenarioLoader, DefaultsWithoutConfig) {
   EXPECT_EQ(s.duration_s, 30.0);
   EXPECT_EQ(s.seed, 7u);
   EXPECT_EQ(s.params.controller.ky, Params{}.controller.ky);
-  EXPECT_EQ(s.plant.model, PlantModel::kKinematic);
+  EXPECT_EQ(s.plant.model, PlantModel::kDynamic);  // issue 4: the dynamic plant by default
+  EXPECT_FALSE(s.plant.perfect_state);
   EXPECT_TRUE(s.vision.enabled);  // the chapter's robot has its overhead camera
   EXPECT_TRUE(s.commands.empty());
   EXPECT_TRUE(s.warnings.empty());
