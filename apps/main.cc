@@ -16,6 +16,7 @@
 #include "config/scenario.h"
 #include "io/log_writer.h"
 #include "io/summary_json.h"
+#include "runtime/background_sink.h"
 #include "runtime/lockstep.h"
 
 namespace {
@@ -71,9 +72,14 @@ int RunSim(const std::string& scenario_path, const std::vector<std::string>& ove
     if (!quiet) std::cout << json << '\n';
     return 0;
   }
+  // The log is formatted and written on a second thread beside the run.
   std::unique_ptr<diffctl::CsvLogWriter> log;
-  if (!log_path.empty()) log = std::make_unique<diffctl::CsvLogWriter>(log_path);
-  const diffctl::RunSummary summary = diffctl::RunLockstep(scenario, log.get());
+  std::unique_ptr<diffctl::BackgroundSink> background;
+  if (!log_path.empty()) {
+    log = std::make_unique<diffctl::CsvLogWriter>(log_path);
+    background = std::make_unique<diffctl::BackgroundSink>(log.get());
+  }
+  const diffctl::RunSummary summary = diffctl::RunLockstep(scenario, background.get());
   if (log) log->Close();
   const std::string json = diffctl::SummaryToJson(summary).dump(2);
   if (!summary_path.empty()) {

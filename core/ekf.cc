@@ -199,7 +199,21 @@ void Ekf::Propagate(const Entry& in, double d_l, double d_r, double tick_s, doub
   const double walk = fraction * tick_s / kNoiseTick_s;  // q² per 10 ms, linear in T
   const double q_pose = params_.process_noise * params_.process_noise * walk;
 
-  const Matrix3d& a = lin.a;
+  // A = I + a₀₂e₀e₂ᵀ + a₁₂e₁e₂ᵀ (only the heading column is off the
+  // identity), so A X adds multiples of X's heading row to rows x and y and
+  // X Aᵀ multiples of X's heading column to columns x and y: 12 products
+  // instead of a dense 3×3 product's 27.
+  const double a02 = lin.a(0, 2), a12 = lin.a(1, 2);
+  auto a_times = [&](Matrix3d m) {  // A m
+    m.row(0) += a02 * m.row(2);
+    m.row(1) += a12 * m.row(2);
+    return m;
+  };
+  auto times_at = [&](Matrix3d m) {  // m Aᵀ
+    m.col(0) += a02 * m.col(2);
+    m.col(1) += a12 * m.col(2);
+    return m;
+  };
   const Matrix3d& b = lin.w_jp;
   const Matrix32& g = lin.w_ju;
   const Matrix3d p_pp = in.p.topLeftCorner<3, 3>();
@@ -211,8 +225,11 @@ void Ekf::Propagate(const Entry& in, double d_l, double d_r, double tick_s, doub
     //   P⁻_pb = A P_pb + B P_bb,  P⁻_pp = (A P_pp + B P_bp) Aᵀ + P⁻_pb Bᵀ,  P⁻_bb = P_bb + Q_bias.
     const Matrix3d p_pb = in.p.topRightCorner<3, 3>();
     const Matrix3d p_bb = in.p.bottomRightCorner<3, 3>();
-    const Matrix3d p_pb_next = a * p_pb + b * p_bb;
-    p_pp_next.noalias() += (a * p_pp + b * p_pb.transpose()) * a.transpose();
+    Matrix3d p_pb_next = a_times(p_pb);
+    p_pb_next.noalias() += b * p_bb;
+    Matrix3d m = a_times(p_pp);
+    m.noalias() += b * p_pb.transpose();
+    p_pp_next += times_at(m);
     p_pp_next.noalias() += p_pb_next * b.transpose();
     out->p.topRightCorner<3, 3>() = p_pb_next;
     out->p.bottomLeftCorner<3, 3>() = p_pb_next.transpose();
@@ -221,7 +238,7 @@ void Ekf::Propagate(const Entry& in, double d_l, double d_r, double tick_s, doub
         params_.bias_walk * params_.bias_walk * walk;
   } else {
     // MATH.md §7: P⁻ = A P Aᵀ + W J_u Σ_u J_uᵀ Wᵀ (+ Q₀); the bias blocks stay 0.
-    p_pp_next.noalias() += a * p_pp * a.transpose();
+    p_pp_next += times_at(a_times(p_pp));
     out->p.topRightCorner<3, 3>().setZero();
     out->p.bottomLeftCorner<3, 3>().setZero();
     out->p.bottomRightCorner<3, 3>().setZero();

@@ -259,6 +259,7 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
     }
     ++summary.physics_steps;
   }
+  if (sink != nullptr) sink->Finish();
   const auto wall_end = std::chrono::steady_clock::now();
 
   summary.wall_s = std::chrono::duration<double>(wall_end - wall_start).count();

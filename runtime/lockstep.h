@@ -22,6 +22,10 @@ class CycleSink {
   /// `true_pose`: the plant's pose at the cycle's start time;
   /// `cross_track_m`: the metric's sample of this cycle, NaN when none.
   virtual void OnCycle(const CycleRecord& record, const Pose2& true_pose, double cross_track_m) = 0;
+  /// After the last cycle, before RunLockstep stops its clock (a sink that
+  /// works in the background completes its work here, so the run's wall
+  /// time includes it). May throw.
+  virtual void Finish() {}
 };
 
 /// One arrival reported by the supervisor.

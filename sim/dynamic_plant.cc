@@ -14,14 +14,22 @@ namespace {
 constexpr const char* kOwner = "DynamicPlant: ";
 
 // (cos δ, sin δ) by their Taylor series for |δ| < 0.05 (remainders below
-// δ¹¹/11! ≈ 1e−22), else by the library. A physics step turns by ω·dt, far
+// δ¹¹/11! ≈ 1e−22 in the worst case), else by the library. A physics step turns by ω·dt, far
 // below 0.05 rad at any speed the motors reach at 1 kHz.
 inline void SmallCosSin(double d, double* c, double* s) {
-  if (std::abs(d) < 0.05) {
-    const double d2 = d * d;
-    *s = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
-    *c = 1.0 -
-         d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0))));
+  // Horner with the reciprocals as constants (multiplications, no divisions
+  // in the dependency chain: this runs three times a step), and only as many
+  // terms as |δ| needs: below 2e−3 rad (ω < 4 rad/s at 1 kHz) the first
+  // omitted terms are δ⁷/7! < 3e−23 and δ⁸/8! < 7e−27.
+  constexpr double k2 = 1.0 / 2, k6 = 1.0 / 6, k12 = 1.0 / 12, k20 = 1.0 / 20, k30 = 1.0 / 30;
+  const double d2 = d * d;
+  if (std::abs(d) < 2e-3) {
+    *s = d * (1.0 - d2 * k6 * (1.0 - d2 * k20));
+    *c = 1.0 - d2 * k2 * (1.0 - d2 * k12 * (1.0 - d2 * k30));
+  } else if (std::abs(d) < 0.05) {
+    constexpr double k42 = 1.0 / 42, k56 = 1.0 / 56, k72 = 1.0 / 72, k90 = 1.0 / 90;
+    *s = d * (1.0 - d2 * k6 * (1.0 - d2 * k20 * (1.0 - d2 * k42 * (1.0 - d2 * k72))));
+    *c = 1.0 - d2 * k2 * (1.0 - d2 * k12 * (1.0 - d2 * k30 * (1.0 - d2 * k56 * (1.0 - d2 * k90))));
   } else {
     *c = std::cos(d);
     *s = std::sin(d);
@@ -188,7 +196,9 @@ double DynamicPlant::kinetic_energy_J() const {
   return 0.5 * (m11_ * v * v + 2.0 * m12_ * v * w + m22_ * w * w);
 }
 
-DynamicPlant::State DynamicPlant::Rates(const State& s, double c, double sn, double* i_l,
+// Inlined into Step (four calls a step; as a call it cost a third of the step).
+[[gnu::always_inline]] inline DynamicPlant::State DynamicPlant::Rates(const State& s, double c,
+                                                                     double sn, double* i_l,
                                         double* i_r, bool* limited) const {
   State d;
   // Wheel rates from the twist on the true geometry (no lateral slip).

@@ -416,6 +416,48 @@ TEST(EkfTest, JacobiansMatchFiniteDifferences) {
   }
 }
 
+TEST(EkfTest, PredictedCovarianceIsTheDenseProduct) {
+  // The structured prediction (block form, A's sparse heading column) equals
+  // MATH.md §7.1's dense P⁻ = F P Fᵀ + G Σ_u Gᵀ + Q, for both models, from a
+  // P with pose-bias correlations (after fixes on a turning path).
+  for (EkfModel model : {EkfModel::kBias, EkfModel::kPose}) {
+    EkfParams params;
+    params.model = model;
+    Ekf ekf(params, kGeometry, kTick_s);
+    ekf.Reset(Pose2{0.1, -0.2, 0.3}, 0.0);
+    for (int k = 1; k <= 60; ++k) {
+      ekf.Predict(k * kTick_s, {0.002 + 0.0001 * k, 0.004});
+      if (k % 7 == 0) ekf.Fuse({k * kTick_s, Pose2{ekf.state()(0) + 0.001, ekf.state()(1), ekf.state()(2)}});
+    }
+    const Vector6 x = ekf.state();
+    const Matrix6 p = ekf.covariance();
+    const double d_l = 0.003, d_r = -0.002;  // a turn
+    ekf.Predict(61 * kTick_s, {d_l, d_r});
+    const Matrix6 f = Ekf::JacobianState(x, d_l, d_r, kGeometry);
+    const Ekf::Matrix62 g = Ekf::JacobianInput(x, d_l, d_r, kGeometry);
+    const Eigen::Vector2d sigma_u = Ekf::InputVariance(params, d_l, d_r);
+    Matrix6 expected = g * sigma_u.asDiagonal() * g.transpose();
+    if (model == EkfModel::kBias) {
+      expected += f * p * f.transpose();
+      for (int i = 3; i < 6; ++i) expected(i, i) += params.bias_walk * params.bias_walk;
+    } else {
+      // The 3-state filter: the pose block only, F's pose block.
+      expected.topLeftCorner<3, 3>() +=
+          f.topLeftCorner<3, 3>() * p.topLeftCorner<3, 3>() * f.topLeftCorner<3, 3>().transpose();
+      expected.bottomRows<3>().setZero();
+      expected.rightCols<3>().setZero();
+    }
+    for (int i = 0; i < 3; ++i) expected(i, i) += params.process_noise * params.process_noise;
+    const double scale = p.cwiseAbs().maxCoeff();
+    for (int i = 0; i < 6; ++i) {
+      for (int j = 0; j < 6; ++j) {
+        EXPECT_TRUE(Near(ekf.covariance()(i, j), expected(i, j), {.abs = 1e-14 * scale}))
+            << (model == EkfModel::kBias ? "bias" : "pose") << " P(" << i << "," << j << ")";
+      }
+    }
+  }
+}
+
 TEST(EkfTest, PoseModelIsTheBiasModelAtZeroBias) {
   // MATH.md §7.1 reduces to §7 at a = g = 0: the same f, A and W·J_u (J_u = [[½, ½], [−1/L, 1/L]]).
   const Eigen::Vector3d p(0.4, -1.1, 2.5);
