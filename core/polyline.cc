@@ -63,10 +63,10 @@ double PolylineTracker::Update(double x_m, double y_m) {
   // On a closed path the window runs on past the end into the start (and
   // back before the start into the end): virtual indices j outside
   // [0, last] stand for segment j mod segments one lap later (earlier).
-  auto seg = [&](int j) { return ((j % segments) + segments) % segments; };
+  // j stays within (segment_ − segments, segment_ + segments): one lap either way.
+  auto seg = [&](int j) { return j < 0 ? j + segments : (j >= segments ? j - segments : j); };
   auto start_of = [&](int j) {
-    const int lap = (j >= 0 ? j : j - segments + 1) / segments;
-    return s_[seg(j)] + lap * total;
+    return s_[seg(j)] + (j < 0 ? -total : (j >= segments ? total : 0.0));
   };
   const int j_min = closed_ ? segment_ - segments + 1 : 0;
   const int j_max = closed_ ? segment_ + segments - 1 : last;

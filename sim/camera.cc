@@ -79,8 +79,11 @@ void Camera::Step(double t_s, const Pose2& truth) {
   has_previous_ = true;
   previous_t_s_ = t_s;
   previous_pose_ = truth;
-  // Latest grid point reached: k = floor((t + 1 ns)·rate).
-  const double k_real = std::floor((t_s + kTimeEps_s) * spec_.rate_hz);
+  // Latest grid point reached: k = floor((t + 1 ns)·rate); none new unless
+  // (t + 1 ns)·rate ≥ next_k (the same test without the floor, every step).
+  const double grid = (t_s + kTimeEps_s) * spec_.rate_hz;
+  if (grid < static_cast<double>(next_k_)) return;
+  const double k_real = std::floor(grid);
   if (k_real < static_cast<double>(next_k_) || k_real > 9.0e18) return;
   const auto k = static_cast<std::int64_t>(k_real);
   next_k_ = k + 1;
