@@ -427,9 +427,7 @@ void RejectNotAvailableYet(const LoadState& st) {
     fail("controller.law", "the pure-pursuit comparison law arrives with issue 9",
          "chapter, kanayama");
   }
-  if (s.params.controller.gains == GainMode::kBandwidth) {
-    fail("controller.gains", "bandwidth gain scheduling arrives with issue 5", "manual");
-  }
+
   // The ideal unicycle has no mass, motors or wheels to hold: what acts on
   // them needs the dynamic plant.
   auto refuse = [&](std::string_view key, std::string_view why, std::string_view allowed) {
@@ -479,6 +477,27 @@ std::vector<std::string> InertKeyWarnings(const LoadState& st) {
                        FormatValue(key.value, key.read(st.scenario)) + " has no effect yet (" +
                        std::string(key.availability.what) + " arrives with issue " +
                        std::to_string(key.availability.issue) + ")");
+  }
+  // Keys of the other gain mode (controller.gains) set to something else
+  // than their default: said once each, never silently ignored.
+  const bool manual = st.scenario.params.controller.gains == GainMode::kManual;
+  const std::string_view other[] = {"controller.kx", "controller.ky", "controller.kh",
+                                    "controller.bandwidth", "controller.damping",
+                                    "controller.longitudinal_bandwidth",
+                                    "controller.schedule_speed_min"};
+  for (const KeySpec& key : Schema()) {
+    if (std::find(std::begin(other), std::end(other), key.path) == std::end(other)) continue;
+    const bool is_manual_key = key.path == "controller.kx" || key.path == "controller.ky" ||
+                               key.path == "controller.kh";
+    if (is_manual_key == manual || !st.set_keys.count(key.path)) continue;
+    if (FormatValue(key.value, key.read(st.scenario)) ==
+        FormatValue(key.value, key.read(defaults))) {
+      continue;
+    }
+    warnings.push_back(std::string(key.path) + " = " +
+                       FormatValue(key.value, key.read(st.scenario)) + " has no effect under " +
+                       "controller.gains: " + (manual ? "manual" : "bandwidth") +
+                       (manual ? " (it is a bandwidth-gains key)" : " (set gains: manual to use it)"));
   }
   return warnings;
 }

@@ -87,9 +87,12 @@ given), and `controller.period × runtime.physics_rate` and
 read and validated but do nothing in this version; setting one to a value
 other than its default gives a warning such as `controller.kv = 3 has no
 effect yet (MRAC arrives with issue 4)` (restating a default, as
-`profiles/rac.yaml` does, is quiet). A few values are refused outright until the feature exists:
-`controller.law: pure_pursuit` (issue 9), `controller.gains: bandwidth`
-(issue 5). On the kinematic plant (`plant.model: kinematic`, an ideal
+`profiles/rac.yaml` does, is quiet). Likewise the keys of the gain mode
+not chosen (`kx`, `ky`, `kh` under `controller.gains: bandwidth`;
+`bandwidth`, `damping`, `longitudinal_bandwidth`, `schedule_speed_min`
+under `manual`) warn when set to other than their default. One value is
+refused outright until the feature exists: `controller.law: pure_pursuit`
+(issue 9). On the kinematic plant (`plant.model: kinematic`, an ideal
 unicycle) `plant.mass_scale` and `plant.inertia_scale` other than 1 and the
 events `block_wheel` and `push` are refused: they need `plant.model: dynamic`.
 

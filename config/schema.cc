@@ -162,7 +162,7 @@ constexpr Availability kMotor{4, true, ""};
 constexpr Availability kMrac{4, true, ""};
 constexpr Availability kEncoder{3, true, ""};
 constexpr Availability kEkf{3, true, ""};
-constexpr Availability kBandwidth{5, false, "bandwidth gain scheduling"};
+constexpr Availability kGains{5, true, ""};
 constexpr Availability kRealTime{6, false, "the real-time host"};
 constexpr Availability kWatchdog{7, false, "the command watchdog"};
 constexpr Availability kDynamicPlant{4, true, ""};
@@ -277,8 +277,8 @@ std::vector<KeySpec> BuildSchema() {
                       {"controller.gains",
                        "",
                        {},
-                       "manual: kx, ky, kh as given; bandwidth: scheduled with speed",
-                       kNow,
+                       "manual: kx, ky, kh as given; bandwidth: scheduled with speed (docs/tuning.md)",
+                       kGains,
                        {"manual", "bandwidth"}}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.kx),
                       {"controller.kx", "1/s", OpenClosed(0, 100), "K_x, along-track gain", kNow}));
@@ -291,14 +291,18 @@ std::vector<KeySpec> BuildSchema() {
   k.push_back(
       MakeKey(DIFFCTL_FIELD(params.controller.bandwidth),
               {"controller.bandwidth", "rad/s", OpenClosed(0, 1000),
-               "ω_n of the outer loop under bandwidth gains; auto: from the robot (MATH.md §10 P9)",
-               kBandwidth}));
-  k.push_back(MakeKey(
-      DIFFCTL_FIELD(params.controller.damping),
-      {"controller.damping", "", OpenClosed(0, 10), "ζ under bandwidth gains", kBandwidth}));
+               "ω_n of the outer loop under bandwidth gains; auto: from the robot (docs/tuning.md)",
+               kGains}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.damping),
+                      {"controller.damping", "", OpenClosed(0, 10),
+                       "ζ under bandwidth gains; auto: 1 (0.9 on the ideal plant)", kGains}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.longitudinal_bandwidth),
-                      {"controller.longitudinal_bandwidth", "1/s", OpenClosed(0, 100),
-                       "K_x under bandwidth gains", kBandwidth}));
+                      {"controller.longitudinal_bandwidth", "1/s", OpenClosed(0, 1000),
+                       "K_x under bandwidth gains; auto: ω_n/3 (0.6/T_c on the ideal plant)",
+                       kGains}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.schedule_speed_min_mps),
+                      {"controller.schedule_speed_min", "m/s", OpenClosed(0, 10),
+                       "v_min: K_y = ω_n²/max(|v_r|, v_min)² under bandwidth gains", kGains}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.adaptive),
                       {"controller.adaptive", "", {}, "MRAC adaptation on/off", kMrac}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.reference_bandwidth),

@@ -6,9 +6,10 @@
 
 namespace diffctl {
 
-ControlCycle::ControlCycle(const Params& params)
+ControlCycle::ControlCycle(const Params& params, const GainContext& context)
     : params_(params),
-      gains_{params.controller.kx, params.controller.ky, params.controller.kh},
+      design_(DesignGains(params, context)),
+      gains_(GainsAt(design_.schedule, 0.0)),
       geometry_(params.robot.geometry()),
       reader_(params.robot.geometry(), CountsPerWheelRev(params.encoder, params.motor.gear_ratio)),
       ekf_(params.ekf, params.robot.geometry(), params.controller.period_s),
@@ -115,6 +116,7 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   r.reference = planner_.Step(in.t_s, estimate);
   if (r.reference.track) {
     r.error = ComputePoseError(estimate, r.reference.pose);
+    gains_ = GainsAt(design_.schedule, r.reference.twist.v);  // scheduled with v_r
     const Twist2 raw = TrackingLaw(params_.controller.law, gains_, r.error, r.reference.twist);
     const LimitedTwist limited = LimitTwist(params_.limits, geometry_, raw);
     r.desired = limited.twist;

@@ -17,6 +17,7 @@
 
 #include "core/commands.h"
 #include "core/ekf.h"
+#include "core/gain_design.h"
 #include "core/message.h"
 #include "core/mrac.h"
 #include "core/odometry.h"
@@ -78,7 +79,9 @@ struct CycleCounters {
 
 class ControlCycle {
  public:
-  explicit ControlCycle(const Params& params);
+  /// `context` says what the gains drive (core/gain_design.h): by default an
+  /// MRAC inner loop and a camera, as on a real robot.
+  explicit ControlCycle(const Params& params, const GainContext& context = {});
 
   /// Before the first Step: where the robot is believed to start (until a
   /// camera fix says otherwise) and the encoders' reading there. Step
@@ -98,7 +101,10 @@ class ControlCycle {
   const CycleCounters& counters() const { return counters_; }
   /// Why the last rejected command was rejected.
   const Message& last_rejection() const { return last_rejection_; }
+  /// The gains of the last cycle (scheduled with its reference speed).
   const TrackingGains& gains() const { return gains_; }
+  /// The gain design, resolved at construction.
+  const GainDesign& gain_design() const { return design_; }
   const Ekf& ekf() const { return ekf_; }
   const MracParams& mrac_params() const { return mrac_params_; }
 
@@ -106,6 +112,7 @@ class ControlCycle {
   void ApplyCommand(const Command& command, const Pose2& estimate, double t_s);
 
   Params params_;
+  GainDesign design_;
   TrackingGains gains_;
   DriveGeometry geometry_;
   DisplacementReader reader_;

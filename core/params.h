@@ -66,13 +66,14 @@ enum class GainMode { kManual, kBandwidth };
 struct ControllerParams {
   double period_s = 0.052;  // T_c
   TrackingLawForm law = TrackingLawForm::kChapter;
-  GainMode gains = GainMode::kManual;
+  GainMode gains = GainMode::kBandwidth;  // core/gain_design.h
   double kx = 1.0;                      // K_x [1/s]
   double ky = 36.0;                     // K_y [1/m²] (kanayama form: K_y [1/m²] too)
   double kh = 2.4;                      // K_h [1/s] (kanayama form: K_θ [1/m])
-  std::optional<double> bandwidth;      // ω_n [rad/s]; nullopt = auto
-  double damping = 1.0;                 // ζ
-  double longitudinal_bandwidth = 1.0;  // K_x under `bandwidth` gains [1/s]
+  std::optional<double> bandwidth;               // ω_n [rad/s]; nullopt = auto
+  std::optional<double> damping;                 // ζ; nullopt = auto
+  std::optional<double> longitudinal_bandwidth;  // K_x under `bandwidth` gains [1/s]; nullopt = auto
+  double schedule_speed_min_mps = 0.05;          // v_min: K_y = ω_n²/max(|v_r|, v_min)²
   bool adaptive = true;                 // MRAC on/off
   double reference_bandwidth = 6.0;     // a_m [1/s]
   double kv = 2.4;                      // K_v [N·s/m]

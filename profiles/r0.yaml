@@ -36,13 +36,13 @@ limits:
   angular_accel_max: 64     # [rad/s²] (α = 2A_r/L = 53 rad/s² with the headroom)
 
 # MATH.md §10: P8's stiff inner loop (a_m = 30 1/s, K_v = 60 N·s/m,
-# K_ω = 0.24 N·m·s, MATH.md §10's ε for R0) and P9's outer gains for 0.5 m/s
-# (ω_n = a_m/5 = 6 rad/s, ζ = 1: K_y = ω_n²/v² = 144, K_h = 2ζω_n = 12, K_x = 2).
+# K_ω = 0.24 N·m·s, MATH.md §10's ε for R0). The outer gains are the default
+# bandwidth gains with auto bandwidth (docs/tuning.md): P9's ω_n = a_m/5 =
+# 6 rad/s, ζ = 1, K_x = 2 on the dynamic plant (K_y = 144 at 0.5 m/s), and
+# ω_n = 12 rad/s, ζ = 0.9, K_x = 60 on the ideal one; `diffctl tune --config
+# profiles/r0.yaml` prints the reasoning.
 controller:
   period: 0.01              # [s]
-  kx: 2
-  ky: 144
-  kh: 12
   reference_bandwidth: 30
   kv: 60
   kw: 0.24

@@ -41,13 +41,14 @@ limits:
 controller:
   period: 0.052                           # [s] control period T_c
   law: chapter                            # [-] form of the tracking law (MATH.md §2)
-  gains: manual                           # [-] manual: kx, ky, kh as given; bandwidth: scheduled with speed
-  kx: 1                                   # [1/s] K_x, along-track gain
-  ky: 36                                  # [1/m²] K_y, cross-track gain
-  kh: 2.4                                 # [1/s] K_h, heading gain (kanayama form: K_θ [1/m])
+  gains: bandwidth                        # [-] manual: kx, ky, kh as given; bandwidth: scheduled with speed (docs/tuning.md)
+  kx: 1                                   # [1/s] K_x, along-track gain (gains: manual)
+  ky: 36                                  # [1/m²] K_y, cross-track gain (gains: manual)
+  kh: 2.4                                 # [1/s] K_h, heading gain (kanayama form: K_θ [1/m]) (gains: manual)
   bandwidth: auto                         # [rad/s] ω_n of the outer loop under bandwidth gains; auto: from the robot (MATH.md §10 P9)
-  damping: 1                              # [-] ζ under bandwidth gains
-  longitudinal_bandwidth: 1               # [1/s] K_x under bandwidth gains
+  damping: auto                           # [-] ζ under bandwidth gains; auto: 1 (0.9 on the ideal plant)
+  longitudinal_bandwidth: auto            # [1/s] K_x under bandwidth gains; auto: ω_n/3 (0.6/T_c on the ideal plant)
+  schedule_speed_min: 0.05                # [m/s] v_min: K_y = ω_n²/max(|v_r|, v_min)²
   adaptive: true                          # [-] MRAC adaptation on/off
   reference_bandwidth: 6                  # [1/s] a_m of the reference model
   kv: 2.4                                 # [N·s/m] K_v, speed error gain

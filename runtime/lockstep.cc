@@ -51,7 +51,12 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
       StepsPer(params.supervisor.period_s, rate, "supervisor.period");
   const auto total_steps = static_cast<std::int64_t>(std::llround(scenario.duration_s * rate));
 
-  ControlCycle cycle(params);
+  // The gains know whether they drive the ideal unicycle and whether the
+  // pose they see is noisy (core/gain_design.h).
+  const GainContext gain_context{
+      .ideal_actuation = scenario.plant.model == PlantModel::kKinematic,
+      .noisy_pose = !scenario.plant.perfect_state && scenario.vision.enabled};
+  ControlCycle cycle(params, gain_context);
   Supervisor supervisor(params.supervisor);
   // The true robot: the ideal unicycle (commanded twist applied exactly), or
   // the rigid body with DC motors driven by the cycle's duties.

@@ -42,8 +42,10 @@ TEST(ConfigDoc, HasARowForEveryKey) {
   }
   EXPECT_THAT(doc, testing::HasSubstr("### controller\n"));
   EXPECT_THAT(doc, testing::HasSubstr("| `kx` | `1` | 1/s | 0 < kx <= 100 | since issue 2 |"));
-  EXPECT_THAT(doc, testing::HasSubstr("| `damping` | `1` | — | 0 < damping <= 10 | not yet: with "
-                                      "issue 5 (bandwidth gain scheduling) |"));
+  EXPECT_THAT(doc, testing::HasSubstr("| `damping` | `auto` | — | auto, or 0 < damping <= 10 | "
+                                      "since issue 5 |"));
+  EXPECT_THAT(doc, testing::HasSubstr("| `command_timeout` | `0.5` | s | 0 <= command_timeout <= "
+                                      "1000 | not yet: with issue 7 (the command watchdog) |"));
   EXPECT_THAT(doc, testing::HasSubstr("### commands"));
   EXPECT_THAT(doc, testing::HasSubstr("### events"));
 }

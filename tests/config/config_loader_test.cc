@@ -325,23 +325,14 @@ TEST(ConfigLoader, NotAvailableYet) {
   EXPECT_EQ(ConfigErrorOf("controller:\n  law: pure_pursuit\n"),
             "profiles/a.yaml:2: controller.law: not available yet (the pure-pursuit comparison law "
             "arrives with issue 9) (got pure_pursuit; allowed now: chapter, kanayama)");
-  EXPECT_EQ(
-      ConfigErrorOf("controller:\n  kx: 2\n  gains: bandwidth\n"),
-      "profiles/a.yaml:3: controller.gains: not available yet (bandwidth gain scheduling arrives "
-      "with issue 5) (got bandwidth; allowed now: manual)");
+  // Bandwidth gains are in effect since issue 5.
+  EXPECT_NO_THROW(LoadConfigText("controller:\n  gains: bandwidth\n  bandwidth: 3\n", "a.yaml"));
 }
 
 TEST(ConfigLoader, WarningsForKeysNotInEffect) {
   std::vector<std::string> warnings;
-  const Params p = LoadConfigText("controller:\n  kx: 2\n  damping: 2\nekf:\n  model: pose\n",
-                                  "a.yaml", &warnings);
-  EXPECT_EQ(p.controller.damping, 2.0);
-  // ekf.model is in effect since issue 3: only damping warns.
-  EXPECT_THAT(warnings, ElementsAre("controller.damping = 2 has no effect yet (bandwidth gain "
-                                    "scheduling arrives with issue 5)"));
-  warnings.clear();
   LoadConfigText(
-      "controller: {kx: 2}\nsupervisor: {command_timeout: 1}\nruntime: {priorities: {vision: "
+      "controller: {kv: 3}\nsupervisor: {command_timeout: 1}\nruntime: {priorities: {vision: "
       "30}}\n",
       "a.yaml", &warnings);
   EXPECT_THAT(
@@ -352,17 +343,33 @@ TEST(ConfigLoader, WarningsForKeysNotInEffect) {
                   "with issue 6)"));
   // A key that is in effect gives no warning; nor does a key left at its default.
   warnings.clear();
-  LoadConfigText("controller: {kx: 2}\n", "a.yaml", &warnings);
+  LoadConfigText("controller: {kv: 3, bandwidth: 8}\n", "a.yaml", &warnings);
   EXPECT_TRUE(warnings.empty());
   // Restating a default (as profiles/rac.yaml does for every key) is quiet,
   // `auto` included.
   warnings.clear();
-  LoadConfigText("controller: {bandwidth: auto, kv: 2.4}\n", "a.yaml", &warnings);
+  LoadConfigText("controller: {bandwidth: auto, kv: 2.4, kx: 1}\n", "a.yaml", &warnings);
   EXPECT_TRUE(warnings.empty());
+}
+
+TEST(ConfigLoader, KeysOfTheOtherGainModeWarn) {
+  std::vector<std::string> warnings;
+  const Params p = LoadConfigText("controller:\n  kx: 2\n  damping: 0.8\n", "a.yaml", &warnings);
+  EXPECT_EQ(p.controller.gains, GainMode::kBandwidth);  // the default
+  EXPECT_EQ(p.controller.damping, 0.8);
+  EXPECT_THAT(warnings, ElementsAre("controller.kx = 2 has no effect under controller.gains: "
+                                    "bandwidth (set gains: manual to use it)"));
   warnings.clear();
-  LoadConfigText("controller: {bandwidth: 8}\n", "a.yaml", &warnings);
-  EXPECT_THAT(warnings, ElementsAre("controller.bandwidth = 8 has no effect yet (bandwidth gain "
-                                    "scheduling arrives with issue 5)"));
+  LoadConfigText("controller: {gains: manual, ky: 90, bandwidth: 5, schedule_speed_min: 0.1}\n",
+                 "a.yaml", &warnings);
+  EXPECT_THAT(warnings,
+              ElementsAre("controller.bandwidth = 5 has no effect under controller.gains: manual "
+                          "(it is a bandwidth-gains key)",
+                          "controller.schedule_speed_min = 0.1 has no effect under "
+                          "controller.gains: manual (it is a bandwidth-gains key)"));
+  EXPECT_EQ(ConfigErrorOf("controller: {damping: 0}\n"),
+            "profiles/a.yaml:1: controller.damping: out of range (got 0; allowed: auto, or 0 < "
+            "damping <= 10)");
 }
 
 }  // namespace

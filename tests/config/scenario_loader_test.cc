@@ -281,26 +281,23 @@ TEST(ScenarioLoader, NotAvailableYetInThePlantAndCamera) {
       ScenarioErrorOf("controller:\n  law: pure_pursuit\n"),
       "scenarios/x.yaml:2: controller.law: not available yet (the pure-pursuit comparison law "
       "arrives with issue 9) (got pure_pursuit; allowed now: chapter, kanayama)");
-  EXPECT_THAT(ScenarioErrorOf("controller:\n  gains: bandwidth\n"),
-              StartsWith("scenarios/x.yaml:2: controller.gains: not available yet (bandwidth gain "
-                         "scheduling arrives with issue 5)"));
 }
 
 TEST(ScenarioLoader, WarningsForKeysNotInEffect) {
   // plant.mass_scale = 1 restates the default: quiet (any other value is an error today).
   const Scenario s =
-      Load("controller: {damping: 2}\nplant: {mass_scale: 1}\nvision: {rate_hz: 60}\n");
+      Load("supervisor: {command_timeout: 2}\nplant: {mass_scale: 1}\nvision: {rate_hz: 60}\n");
   // vision.rate_hz is in effect (issue 3): no warning.
-  EXPECT_THAT(s.warnings, ElementsAre("controller.damping = 2 has no effect yet (bandwidth gain "
-                                      "scheduling arrives with issue 5)"));
+  EXPECT_THAT(s.warnings, ElementsAre("supervisor.command_timeout = 2 has no effect yet (the "
+                                      "command watchdog arrives with issue 7)"));
 }
 
 TEST(ScenarioLoader, WarningsIncludeTheConfigFile) {
   // rac.yaml restates the defaults (quiet); the override of an inert key warns.
   const Scenario s =
-      LoadScenarioText("config: profiles/rac.yaml\ncontroller: {damping: 2}\n", kName, ".");
-  EXPECT_THAT(s.warnings, ElementsAre("controller.damping = 2 has no effect yet (bandwidth gain "
-                                      "scheduling arrives with issue 5)"));
+      LoadScenarioText("config: profiles/rac.yaml\ncontroller: {ky: 90}\n", kName, ".");
+  EXPECT_THAT(s.warnings, ElementsAre("controller.ky = 90 has no effect under controller.gains: "
+                                      "bandwidth (set gains: manual to use it)"));
 }
 
 // ---- commands ----------------------------------------------------------------------

@@ -66,11 +66,9 @@ TEST(Schema, SectionsFollowDesign) {
 
 // The keys in effect in this version (issue 2), as listed in the brief.
 TEST(Schema, KeysNotInEffectAreThoseOfLaterIssues) {
-  // Issues 2–4 put every key in effect but the gain design (issue 5), the
-  // real-time host (issue 6) and the command watchdog (issue 7).
-  std::set<std::string> expected = {"controller.bandwidth", "controller.damping",
-                                    "controller.longitudinal_bandwidth",
-                                    "supervisor.command_timeout"};
+  // Issues 2–5 put every key in effect but the real-time host (issue 6) and
+  // the command watchdog (issue 7).
+  std::set<std::string> expected = {"supervisor.command_timeout"};
   std::set<std::string> actual;
   for (const KeySpec& key : Schema()) {
     const std::string path(key.path);
@@ -82,6 +80,7 @@ TEST(Schema, KeysNotInEffectAreThoseOfLaterIssues) {
 
 TEST(Schema, IssuesOfPendingKeys) {
   EXPECT_EQ(FindKey("controller.bandwidth")->availability.issue, 5);
+  EXPECT_TRUE(FindKey("controller.bandwidth")->availability.in_effect);
   EXPECT_EQ(FindKey("controller.damping")->availability.issue, 5);
   EXPECT_EQ(FindKey("runtime.cpu_affinity")->availability.issue, 6);
   EXPECT_EQ(FindKey("supervisor.command_timeout")->availability.issue, 7);
