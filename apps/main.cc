@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 
 #include "config/scenario.h"
+#include "apps/tune.h"
 #include "io/log_writer.h"
 #include "io/summary_json.h"
 #include "runtime/background_sink.h"
@@ -80,6 +81,13 @@ int RunSim(const std::string& scenario_path, const std::vector<std::string>& ove
     background = std::make_unique<diffctl::BackgroundSink>(log.get());
   }
   const diffctl::RunSummary summary = diffctl::RunLockstep(scenario, background.get());
+  if (!quiet) {  // the gains chosen, once (the whole reasoning is in the summary)
+    for (const std::string& line : summary.gain_design) {
+      if (line.starts_with("ω_n =") || line.starts_with("gains:")) {
+        fmt::print(stderr, "diffctl: gains: {}\n", line);
+      }
+    }
+  }
   if (log) log->Close();
   const std::string json = diffctl::SummaryToJson(summary).dump(2);
   if (!summary_path.empty()) {
@@ -124,6 +132,24 @@ int main(int argc, char** argv) {
                   "metric by its mean, min and max")
       ->check(CLI::Range(1, 100000));
 
+  diffctl::TuneOptions tune_options;
+  CLI::App* tune = app.add_subcommand(
+      "tune",
+      "Print the derived gains with their reasoning and a predicted step response; with "
+      "--scenario also the measured one, with --search a bounded search (docs/tuning.md).");
+  tune->add_option("--config", tune_options.config_path, "Robot config (profiles/*.yaml)")
+      ->check(CLI::ExistingFile);
+  tune->add_option("--scenario", tune_options.scenario_path,
+                   "Scenario to run in lockstep: measured vs predicted")
+      ->check(CLI::ExistingFile);
+  tune->add_option("--set", tune_options.overrides,
+                   "Override a key of the scenario, SECTION.KEY=VALUE (as for sim)");
+  tune->add_flag("--search", tune_options.search,
+                 "Search bandwidth and damping on the scenario (seeds in parallel) and print a "
+                 "config snippet");
+  tune->add_option("--seeds", tune_options.seeds, "Seeds per candidate of --search")
+      ->check(CLI::Range(1, 1000));
+
   std::string check_path;
   CLI::App* check =
       app.add_subcommand("check", "Validate a config or scenario file and report the first error.");
@@ -139,6 +165,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   try {
+    if (tune->parsed()) return diffctl::RunTune(tune_options);
     if (sim->parsed()) return RunSim(scenario_path, overrides, log_path, summary_path, quiet, seeds);
     if (check->parsed()) {
       if (check_config) {

@@ -295,7 +295,7 @@ std::vector<KeySpec> BuildSchema() {
                kGains}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.damping),
                       {"controller.damping", "", OpenClosed(0, 10),
-                       "ζ under bandwidth gains; auto: 1 (0.9 on the ideal plant)", kGains}));
+                       "ζ under bandwidth gains; auto: 1", kGains}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.longitudinal_bandwidth),
                       {"controller.longitudinal_bandwidth", "1/s", OpenClosed(0, 1000),
                        "K_x under bandwidth gains; auto: ω_n/3 (0.6/T_c on the ideal plant)",

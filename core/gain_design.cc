@@ -72,7 +72,10 @@ GainDesign DesignGains(const Params& p, const GainContext& context) {
   // ζ and ω_n.
   const bool inner = !context.ideal_actuation;
   d.auto_damping = !c.damping.has_value();
-  s.zeta = c.damping.value_or(inner ? 1.0 : 0.9);
+  // ζ = 1 on either plant. MATH.md §10 P9 has 0.9 on the ideal plant; here
+  // that overshoots the 10 cm / 0.3 rad step by 2.4 mm (the turn-rate clamp
+  // adds to the linear 0.2 mm), ζ = 1 settles as fast without (docs/tuning.md).
+  s.zeta = c.damping.value_or(1.0);
   d.auto_bandwidth = !c.bandwidth.has_value();
   const double T = c.period_s;
   auto bound = [&](std::string name, double w, std::string why) {

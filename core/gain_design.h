@@ -94,7 +94,8 @@ struct GainDesign {
 
 /// Designs the gains for `params` in `context`: under kBandwidth the
 /// configured ω_n, ζ, K_x or, for each that is auto (nullopt),
-///   ζ   = 1 with an inner loop, 0.9 on an ideal plant (MATH.md §10 P9);
+///   ζ   = 1 (MATH.md §10 P9 has 0.9 on an ideal plant; docs/tuning.md says
+///         why diffctl keeps 1 there too);
 ///   ω_n = the smallest of: a_m/5 (inner loop, time-scale separation; not on
 ///         an ideal plant), 0.12/T_c (the control period), Ω_avail/(2ζ·0.3 rad)
 ///         (a 0.3 rad heading error fits the turn rate), √(α_avail/0.3 rad)

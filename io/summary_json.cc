@@ -38,6 +38,7 @@ nlohmann::ordered_json SummaryToJson(const RunSummary& s) {
   j["commands_accepted"] = s.commands_accepted;
   j["commands_rejected"] = s.commands_rejected;
   j["rejections"] = s.rejections;
+  j["gain_design"] = s.gain_design;
   j["nonfinite_warnings"] = s.nonfinite_warnings;
   j["saturated_cycles"] = s.saturated_cycles;
   j["duty_saturated_cycles"] = s.duty_saturated_cycles;

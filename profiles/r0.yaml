@@ -39,7 +39,7 @@ limits:
 # K_ω = 0.24 N·m·s, MATH.md §10's ε for R0). The outer gains are the default
 # bandwidth gains with auto bandwidth (docs/tuning.md): P9's ω_n = a_m/5 =
 # 6 rad/s, ζ = 1, K_x = 2 on the dynamic plant (K_y = 144 at 0.5 m/s), and
-# ω_n = 12 rad/s, ζ = 0.9, K_x = 60 on the ideal one; `diffctl tune --config
+# ω_n = 12 rad/s, ζ = 1, K_x = 60 on the ideal one; `diffctl tune --config
 # profiles/r0.yaml` prints the reasoning.
 controller:
   period: 0.01              # [s]

@@ -46,7 +46,7 @@ controller:
   ky: 36                                  # [1/m²] K_y, cross-track gain (gains: manual)
   kh: 2.4                                 # [1/s] K_h, heading gain (kanayama form: K_θ [1/m]) (gains: manual)
   bandwidth: auto                         # [rad/s] ω_n of the outer loop under bandwidth gains; auto: from the robot (MATH.md §10 P9)
-  damping: auto                           # [-] ζ under bandwidth gains; auto: 1 (0.9 on the ideal plant)
+  damping: auto                           # [-] ζ under bandwidth gains; auto: 1
   longitudinal_bandwidth: auto            # [1/s] K_x under bandwidth gains; auto: ω_n/3 (0.6/T_c on the ideal plant)
   schedule_speed_min: 0.05                # [m/s] v_min: K_y = ω_n²/max(|v_r|, v_min)²
   adaptive: true                          # [-] MRAC adaptation on/off

@@ -41,6 +41,11 @@ struct Rms {
 
 }  // namespace
 
+GainContext GainContextOf(const Scenario& scenario) {
+  return {.ideal_actuation = scenario.plant.model == PlantModel::kKinematic,
+          .noisy_pose = !scenario.plant.perfect_state && scenario.vision.enabled};
+}
+
 RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   const Params& params = scenario.params;
   const double rate = params.runtime.physics_rate_hz;
@@ -51,12 +56,7 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
       StepsPer(params.supervisor.period_s, rate, "supervisor.period");
   const auto total_steps = static_cast<std::int64_t>(std::llround(scenario.duration_s * rate));
 
-  // The gains know whether they drive the ideal unicycle and whether the
-  // pose they see is noisy (core/gain_design.h).
-  const GainContext gain_context{
-      .ideal_actuation = scenario.plant.model == PlantModel::kKinematic,
-      .noisy_pose = !scenario.plant.perfect_state && scenario.vision.enabled};
-  ControlCycle cycle(params, gain_context);
+  ControlCycle cycle(params, GainContextOf(scenario));
   Supervisor supervisor(params.supervisor);
   // The true robot: the ideal unicycle (commanded twist applied exactly), or
   // the rigid body with DC motors driven by the cycle's duties.
@@ -102,6 +102,7 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   std::size_t next_event = 0;
 
   RunSummary summary;
+  summary.gain_design = DescribeDesign(cycle.gain_design());
   Rms cross_track, err_x, err_y, err_h, est_xy, est_h;
   double nees_sum = 0.0;
   std::int64_t nees_n = 0;

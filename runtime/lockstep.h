@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "config/scenario.h"
+#include "core/gain_design.h"
 #include "core/control_cycle.h"
 
 namespace diffctl {
@@ -88,10 +89,16 @@ struct RunSummary {
   Pose2 final_pose;  // true
   std::vector<ArrivalEvent> arrival_events;
   std::vector<std::string> rejections;  // messages of rejected commands
+  std::vector<std::string> gain_design; // the outer gains and how they were chosen (DescribeDesign)
 };
 
 /// Runs a scenario in lockstep. `sink` may be null. Throws ConfigError when
 /// the scenario's periods are not on the physics grid.
 RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink);
+
+/// What the scenario's gains drive (core/gain_design.h): the ideal unicycle
+/// when plant.model is kinematic, a noisy pose unless plant.perfect_state or
+/// the camera is off.
+GainContext GainContextOf(const Scenario& scenario);
 
 }  // namespace diffctl
