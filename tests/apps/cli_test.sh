@@ -40,10 +40,22 @@ check "out-of-range command names the limit" "grep -q 'limits.v_max' '$tmp/err'"
 check "check accepts a good scenario" "[ $? -eq 0 ] && grep -q ': ok' '$tmp/out'"
 "$bin" check --config profiles/rac.yaml > "$tmp/out" 2>&1
 check "check --config accepts rac.yaml" "[ $? -eq 0 ]"
-"$bin" sim scenarios/demo/straight_offset.yaml --set controller.kx=2.5 --set plant.initial_pose="[0, 0.2, 0]" -q --summary "$tmp/set.json"
+"$bin" sim scenarios/demo/straight_offset.yaml --set controller.bandwidth=2.5 --set plant.initial_pose="[0, 0.2, 0]" -q --summary "$tmp/set.json"
 check "sim --set runs" "[ $? -eq 0 ] && grep -q '\"rms_cross_track_m\"' '$tmp/set.json'"
 "$bin" sim scenarios/demo/straight_offset.yaml --set controller.kx=-1 > "$tmp/out" 2> "$tmp/err"
 check "sim --set with a bad value exits non-zero and names the key" "[ $? -ne 0 ] && grep -q -- '--set controller.kx=-1: controller.kx: out of range' '$tmp/err'"
+"$bin" tune --config profiles/r0.yaml > "$tmp/tune" 2>&1
+check "tune --config exits 0" "[ $? -eq 0 ]"
+check "tune names the binding bound and the gains" "grep -q 'inner loop.*<- binding' '$tmp/tune' && grep -q 'ω_n = 6 rad/s' '$tmp/tune' && grep -q 'K_y = ω_n²/v² = 144' '$tmp/tune'"
+check "tune predicts a step" "grep -q 'predicted step' '$tmp/tune'"
+"$bin" tune --scenario scenarios/bench/step_offset.yaml > "$tmp/tune2" 2>&1
+check "tune --scenario measures" "[ $? -eq 0 ] && grep -q 'measured in lockstep' '$tmp/tune2' && grep -q 'settles in 0.540 s (predicted' '$tmp/tune2'"
+"$bin" tune --scenario scenarios/bench/step_offset.yaml --search --set sim.x=1 > "$tmp/out" 2> "$tmp/err"
+check "tune --set with a bad key exits non-zero" "[ $? -ne 0 ] && grep -q 'unknown section' '$tmp/err'"
+"$bin" tune --search > "$tmp/out" 2> "$tmp/err"
+check "tune --search needs a scenario" "[ $? -ne 0 ] && grep -q -- '--search needs --scenario' '$tmp/err'"
+"$bin" tune --scenario scenarios/bench/step_offset.yaml --search --set planner.speed=0.3 > "$tmp/search" 2>&1
+check "tune --search prints a snippet" "[ $? -eq 0 ] && grep -q '<- best' '$tmp/search' && grep -q '^  bandwidth: ' '$tmp/search' && grep -q '^  damping: ' '$tmp/search'"
 "$bin" sim /nonexistent.yaml > "$tmp/out" 2>&1
 check "missing file exits non-zero" "[ $? -ne 0 ]"
 
