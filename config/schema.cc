@@ -302,7 +302,9 @@ std::vector<KeySpec> BuildSchema() {
                        kGains}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.schedule_speed_min_mps),
                       {"controller.schedule_speed_min", "m/s", OpenClosed(0, 10),
-                       "v_min: K_y = ω_n²/max(|v_r|, v_min)² under bandwidth gains", kGains}));
+                       "v_min: K_y = ω_n²/max(|v_r|, v_min)² under bandwidth gains; auto: "
+                       "max(0.05, planner.speed/2)",
+                       kGains}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.adaptive),
                       {"controller.adaptive", "", {}, "MRAC adaptation on/off", kMrac}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.reference_bandwidth),

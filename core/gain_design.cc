@@ -45,7 +45,11 @@ GainDesign DesignGains(const Params& p, const GainContext& context) {
   s.mode = c.gains;
   s.law = c.law;
   s.manual = {c.kx, c.ky, c.kh};
-  s.v_min_mps = c.schedule_speed_min_mps;
+  // v_min: below half the travel speed K_y stays at its value there, so a
+  // lateral error met at low speed (starting, stopping) asks no sharper
+  // curvature than at half speed; never below 5 cm/s.
+  d.auto_v_min = !c.schedule_speed_min_mps.has_value();
+  s.v_min_mps = c.schedule_speed_min_mps.value_or(std::max(0.05, 0.5 * p.planner.speed_mps));
   d.design_speed_mps = p.planner.speed_mps;
 
   // What the motors allow (MATH.md §4), and what the limits allow of it.
@@ -226,10 +230,11 @@ std::vector<std::string> DescribeDesign(const GainDesign& d) {
                                 d.auto_bandwidth && b.name == d.binding ? "  <- binding" : ""));
   }
   lines.push_back(fmt::format("ω_n = {:.4g} rad/s ({}), ζ = {:.3g} ({}), K_x = {:.4g} 1/s ({}), "
-                              "v_min = {:.3g} m/s",
+                              "v_min = {:.3g} m/s ({})",
                               s.omega_n, d.auto_bandwidth ? "auto: " + d.binding : "configured",
                               s.zeta, d.auto_damping ? "auto" : "configured", s.kx,
-                              d.auto_kx ? "auto" : "configured", s.v_min_mps));
+                              d.auto_kx ? "auto" : "configured", s.v_min_mps,
+                              d.auto_v_min ? "auto" : "configured"));
   lines.push_back(fmt::format(
       "at the planner's {:.3g} m/s: K_y = ω_n²/v² = {:.5g} 1/m², {} = {:.4g}, K_x = {:.4g} 1/s",
       d.design_speed_mps, d.gains_at_design_speed.ky,

@@ -83,7 +83,7 @@ struct StepPrediction {
 /// The design: the schedule, how ω_n was chosen, and a predicted step.
 struct GainDesign {
   GainSchedule schedule;
-  bool auto_bandwidth = false, auto_damping = false, auto_kx = false;
+  bool auto_bandwidth = false, auto_damping = false, auto_kx = false, auto_v_min = false;
   Capability capability;
   std::vector<BandwidthBound> bounds;  // auto: every bound, the smallest wins
   std::string binding;                 // auto: the name of the bound that won
@@ -102,7 +102,8 @@ struct GainDesign {
 ///         (and its angular acceleration; not on an ideal plant), and the root
 ///         of ω_n²σ_xy/v + 2ζω_nσ_h = 0.1 Ω_avail (the estimate's noise takes at
 ///         most a tenth of the turn rate; only with a noisy pose);
-///   K_x = ω_n/3 with an inner loop, 0.6/T_c on an ideal plant (P9).
+///   K_x = ω_n/3 with an inner loop, 0.6/T_c on an ideal plant (P9);
+///   v_min = max(0.05 m/s, planner.speed/2).
 /// Configuration time only: allocates; never throws for a Params that the
 /// loader accepted.
 GainDesign DesignGains(const Params& params, const GainContext& context);

@@ -73,7 +73,7 @@ struct ControllerParams {
   std::optional<double> bandwidth;               // ω_n [rad/s]; nullopt = auto
   std::optional<double> damping;                 // ζ; nullopt = auto
   std::optional<double> longitudinal_bandwidth;  // K_x under `bandwidth` gains [1/s]; nullopt = auto
-  double schedule_speed_min_mps = 0.05;          // v_min: K_y = ω_n²/max(|v_r|, v_min)²
+  std::optional<double> schedule_speed_min_mps;  // v_min: K_y = ω_n²/max(|v_r|, v_min)²; nullopt = auto
   bool adaptive = true;                 // MRAC on/off
   double reference_bandwidth = 6.0;     // a_m [1/s]
   double kv = 2.4;                      // K_v [N·s/m]

@@ -48,7 +48,7 @@ controller:
   bandwidth: auto                         # [rad/s] ω_n of the outer loop under bandwidth gains; auto: from the robot (MATH.md §10 P9)
   damping: auto                           # [-] ζ under bandwidth gains; auto: 1
   longitudinal_bandwidth: auto            # [1/s] K_x under bandwidth gains; auto: ω_n/3 (0.6/T_c on the ideal plant)
-  schedule_speed_min: 0.05                # [m/s] v_min: K_y = ω_n²/max(|v_r|, v_min)²
+  schedule_speed_min: auto                # [m/s] v_min: K_y = ω_n²/max(|v_r|, v_min)²; auto: max(0.05, planner.speed/2)
   adaptive: true                          # [-] MRAC adaptation on/off
   reference_bandwidth: 6                  # [1/s] a_m of the reference model
   kv: 2.4                                 # [N·s/m] K_v, speed error gain

@@ -96,6 +96,10 @@ TEST(GainDesignTest, AutoForR0FollowsMath10P9) {
   EXPECT_DOUBLE_EQ(dyn.schedule.kx, 2.0);
   EXPECT_TRUE(Near(dyn.gains_at_design_speed.ky, 144.0, {.rel = 1e-14}));
   EXPECT_DOUBLE_EQ(dyn.gains_at_design_speed.kh, 12.0);
+  // v_min = max(0.05, planner.speed/2) = 0.25 m/s: below it K_y stays at 576.
+  EXPECT_TRUE(dyn.auto_v_min);
+  EXPECT_EQ(dyn.schedule.v_min_mps, 0.25);
+  EXPECT_EQ(GainsAt(dyn.schedule, 0.1).ky, GainsAt(dyn.schedule, 0.25).ky);
   // The motor model: τ_stall = N k_M I_max = 20·0.015·0.8 = 0.24 N·m (V_s/R_a =
   // 0.8 A too); F = 2τ/R = 16 N → 10.67 m/s² on 1.5 kg; M = Lτ/R = 1.2 N·m →
   // 200 rad/s² on 0.006 kg·m²; no-load 12/(0.015·20) = 40 rad/s → 16 rad/s.
@@ -133,6 +137,9 @@ TEST(GainDesignTest, AutoForTheChaptersRobotIsTheChaptersTuning) {
   EXPECT_TRUE(Near(d.gains_at_design_speed.ky, 36.0, {.rel = 1e-14}));
   EXPECT_DOUBLE_EQ(d.gains_at_design_speed.kh, 2.4);
   EXPECT_DOUBLE_EQ(d.schedule.kx, 0.4);
+  EXPECT_EQ(d.schedule.v_min_mps, 0.1);
+  p.planner.speed_mps = 0.06;  // the 5 cm/s floor
+  EXPECT_EQ(DesignGains(p, {}).schedule.v_min_mps, 0.05);
   // MATH.md §4: the chapter's motors give 0.244 N → 0.41 m/s² on 0.6 kg (with
   // the wheels' inertia in m_e a little less); limits.accel_max = 0.3 is within.
   EXPECT_NEAR(d.capability.accel_motor_mps2, 0.244 / 0.6, 0.01);

@@ -66,7 +66,8 @@ double LargestDifference(const OffsetSink& a, const OffsetSink& b) {
 
 TEST(GainScheduleTest, LateralDecayIsTheSameAtEverySpeedAndMatchesOmegaNZeta) {
   // Bandwidth gains, ω_n = 4 rad/s, ζ = 1 (ω_n T = 0.04: close to continuous).
-  const std::string bandwidth = "{gains: bandwidth, bandwidth: 4, damping: 1}";
+  const std::string bandwidth =
+      "{gains: bandwidth, bandwidth: 4, damping: 1, schedule_speed_min: 0.05}";
   const OffsetSink slow = RunOffset(0.1, bandwidth);
   const OffsetSink mid = RunOffset(0.3, bandwidth);
   const OffsetSink fast = RunOffset(0.5, bandwidth);
@@ -97,12 +98,15 @@ TEST(GainScheduleTest, LateralDecayIsTheSameAtEverySpeedAndMatchesOmegaNZeta) {
   EXPECT_GT(manual_fast, 0.1);
 }
 
-// A 10 cm / 0.3 rad step (heading further away) on the dynamic plant with the
-// derived (auto) gains, for the chapter's robot and for R0, with their camera.
+// A 10 cm / 0.3 rad step (heading further away) from rest on the dynamic
+// plant with the derived (auto) gains, for the chapter's robot and for R0,
+// with their camera. The leash is 15 cm so that the robot, 10 cm from the
+// path's start, takes the step instead of a lead-in leg to it.
 MeasuredStep DynamicStep(const std::string& profile, double v) {
   const std::string text =
       "duration: 12\nconfig: " + profile +
-      "\nfield: {x_min: -1, x_max: 5}\nplant: {model: dynamic, initial_pose: [0, 0.1, 0.3]}\n"
+      "\nfield: {x_min: -1, x_max: 5}\nplanner: {leash: 0.15}\n"
+      "plant: {model: dynamic, initial_pose: [0, 0.1, 0.3]}\n"
       "commands:\n  - {t: 0, cmd: follow_path, v: " +
       std::to_string(v) + ", points: [[0, 0], [4.5, 0]]}\n";
   return MeasureScenario(LoadScenarioText(text, "step.yaml", kRoot));
@@ -114,6 +118,10 @@ TEST(GainScheduleTest, DerivedGainsTakeAStepWithoutHoldingTheDriveSaturated) {
     SCOPED_TRACE(profile);
     const MeasuredStep m = DynamicStep(profile, v);
     ASSERT_TRUE(m.tracked);
+    std::printf("%s: y0 %.4f m, h0 %.3f rad, settles in %.3f s, overshoot %.2f mm, %lld duty-saturated "
+                "cycles\n", profile.c_str(), m.y0_m, m.h0_rad, m.settle_s, 1e3 * m.overshoot_m,
+                static_cast<long long>(m.duty_saturated_cycles));
+    EXPECT_GT(m.y0_m, 0.09);  // the step was taken (with the camera's noise on the estimate)
     EXPECT_EQ(m.aborts, 0);
     EXPECT_EQ(m.nonfinite_warnings, 0);
     // "Beyond a few cycles": at most 5 cycles of duty clamp.
