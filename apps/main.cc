@@ -85,6 +85,8 @@ int RunSim(const std::string& scenario_path, const std::vector<std::string>& ove
     for (const std::string& line : summary.gain_design) {
       if (line.starts_with("ω_n =") || line.starts_with("gains:")) {
         fmt::print(stderr, "diffctl: gains: {}\n", line);
+      } else if (line.starts_with("note: ")) {
+        fmt::print(stderr, "diffctl: {}\n", line);
       }
     }
   }

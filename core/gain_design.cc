@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
-
-#include <fmt/format.h>
+#include <string>
 
 #include "core/kinematics.h"
 #include "core/mrac.h"
@@ -16,6 +16,18 @@ namespace {
 constexpr double kStepHeading_rad = 0.3;  // the heading error the turn rate must absorb
 constexpr double kNoiseShare = 0.1;       // the share of the turn rate the pose noise may take
 constexpr double kSettleY_m = 0.005, kSettleH_rad = 0.05;
+
+// printf into a std::string (configuration time only; core/ uses no
+// formatting library). std::string arguments are passed as C strings.
+inline const char* Arg(const std::string& s) { return s.c_str(); }
+inline const char* Arg(const char* s) { return s; }
+inline double Arg(double x) { return x; }
+template <typename... A>
+std::string Printf(const char* format, const A&... args) {
+  char buffer[512];
+  const int n = std::snprintf(buffer, sizeof buffer, format, Arg(args)...);
+  return std::string(buffer, n < 0 ? 0 : std::min<std::size_t>(static_cast<std::size_t>(n), sizeof buffer - 1));
+}
 
 // Positive root of a x² + b x − c = 0 (a, b, c ≥ 0); +inf when a = b = 0.
 double PositiveRoot(double a, double b, double c) {
@@ -87,18 +99,18 @@ GainDesign DesignGains(const Params& p, const GainContext& context) {
   };
   if (inner) {
     bound("inner loop", c.reference_bandwidth / 5.0,
-          fmt::format("a_m/5 = {:.4g}/5: the MRAC reference model is five times faster (P9)",
+          Printf("a_m/5 = %.4g/5: the MRAC reference model is five times faster (P9)",
                       c.reference_bandwidth));
   }
   bound("control period", 0.12 / T,
-        fmt::format("0.12/T_c = 0.12/{:.4g} s: the sampled loop keeps its phase margin (P9)", T));
+        Printf("0.12/T_c = 0.12/%.4g s: the sampled loop keeps its phase margin (P9)", T));
   bound("turn rate", cap.turn_rate_avail_radps / (2.0 * s.zeta * kStepHeading_rad),
-        fmt::format("Ω/(2ζ·0.3 rad) = {:.4g}/(2·{:.3g}·0.3): a 0.3 rad heading error fits the "
+        Printf("Ω/(2ζ·0.3 rad) = %.4g/(2·%.3g·0.3): a 0.3 rad heading error fits the "
                     "turn rate",
                     cap.turn_rate_avail_radps, s.zeta));
   if (inner) {
     bound("angular acceleration", std::sqrt(cap.angular_accel_avail_radps2 / kStepHeading_rad),
-          fmt::format("√(α/0.3 rad) = √({:.4g}/0.3): and its angular acceleration",
+          Printf("√(α/0.3 rad) = √(%.4g/0.3): and its angular acceleration",
                       cap.angular_accel_avail_radps2));
   }
   if (context.noisy_pose) {
@@ -106,8 +118,8 @@ GainDesign DesignGains(const Params& p, const GainContext& context) {
     const double sxy = p.ekf.vision_sigma_xy_m, sh = p.ekf.vision_sigma_h_rad;
     bound("pose noise",
           PositiveRoot(sxy / v, 2.0 * s.zeta * sh, kNoiseShare * cap.turn_rate_avail_radps),
-          fmt::format("ω_n²σ_xy/v + 2ζω_nσ_h ≤ 0.1 Ω with σ_xy = {:.3g} m, σ_h = {:.3g} rad, "
-                      "v = {:.3g} m/s: camera noise takes at most a tenth of the turn rate",
+          Printf("ω_n²σ_xy/v + 2ζω_nσ_h ≤ 0.1 Ω with σ_xy = %.3g m, σ_h = %.3g rad, "
+                      "v = %.3g m/s: camera noise takes at most a tenth of the turn rate",
                       sxy, sh, v));
   }
   if (d.auto_bandwidth) {
@@ -127,18 +139,18 @@ GainDesign DesignGains(const Params& p, const GainContext& context) {
   const double a_r = p.planner.accel_mps2.value_or(p.limits.accel_max_mps2 / 1.2);
   const double alpha_r = p.planner.turn_accel_radps2.value_or(p.limits.angular_accel_max_radps2 / 1.2);
   if (p.limits.accel_max_mps2 > cap.accel_motor_mps2) {
-    d.notes.push_back(fmt::format(
-        "limits.accel_max = {:.3g} m/s² exceeds what the motors give at stall, {:.3g} m/s²: "
+    d.notes.push_back(Printf(
+        "limits.accel_max = %.3g m/s² exceeds what the motors give at stall, %.3g m/s²: "
         "references will saturate the drive",
         p.limits.accel_max_mps2, cap.accel_motor_mps2));
   } else if (p.limits.accel_max_mps2 < 0.25 * cap.accel_motor_mps2) {
-    d.notes.push_back(fmt::format(
-        "limits.accel_max = {:.3g} m/s² is below a quarter of what the motors give, {:.3g} m/s²",
+    d.notes.push_back(Printf(
+        "limits.accel_max = %.3g m/s² is below a quarter of what the motors give, %.3g m/s²",
         p.limits.accel_max_mps2, cap.accel_motor_mps2));
   }
   if (p.limits.angular_accel_max_radps2 > cap.angular_accel_motor_radps2) {
-    d.notes.push_back(fmt::format(
-        "limits.angular_accel_max = {:.3g} rad/s² exceeds what the motors give, {:.3g} rad/s²",
+    d.notes.push_back(Printf(
+        "limits.angular_accel_max = %.3g rad/s² exceeds what the motors give, %.3g rad/s²",
         p.limits.angular_accel_max_radps2, cap.angular_accel_motor_radps2));
   }
   if (a_r > p.limits.accel_max_mps2 / 1.2 + 1e-12 || alpha_r > p.limits.angular_accel_max_radps2 / 1.2 + 1e-12) {
@@ -213,30 +225,30 @@ std::vector<std::string> DescribeDesign(const GainDesign& d) {
   const GainSchedule& s = d.schedule;
   const Capability& c = d.capability;
   if (s.mode == GainMode::kManual) {
-    lines.push_back(fmt::format("gains: manual, K_x = {:.4g} 1/s, K_y = {:.4g} 1/m², K_h = {:.4g}",
+    lines.push_back(Printf("gains: manual, K_x = %.4g 1/s, K_y = %.4g 1/m², K_h = %.4g",
                                 s.manual.kx, s.manual.ky, s.manual.kh));
     return lines;
   }
-  lines.push_back(fmt::format(
-      "motors: stall torque {:.3g} N·m a wheel, no-load wheel speed {:.3g} rad/s; they give "
-      "{:.3g} m/s², {:.3g} rad/s², {:.3g} rad/s",
+  lines.push_back(Printf(
+      "motors: stall torque %.3g N·m a wheel, no-load wheel speed %.3g rad/s; they give "
+      "%.3g m/s², %.3g rad/s², %.3g rad/s",
       c.stall_torque_Nm, c.no_load_wheel_radps, c.accel_motor_mps2, c.angular_accel_motor_radps2,
       c.turn_rate_motor_radps));
-  lines.push_back(fmt::format(
-      "available (limits and motors): {:.3g} m/s², {:.3g} rad/s², turn rate {:.3g} rad/s",
+  lines.push_back(Printf(
+      "available (limits and motors): %.3g m/s², %.3g rad/s², turn rate %.3g rad/s",
       c.accel_avail_mps2, c.angular_accel_avail_radps2, c.turn_rate_avail_radps));
   for (const BandwidthBound& b : d.bounds) {
-    lines.push_back(fmt::format("  ω_n ≤ {:7.3f} rad/s  {:<21} {}{}", b.omega_n, b.name, b.why,
+    lines.push_back(Printf("  ω_n ≤ %7.3f rad/s  %-21s %s%s", b.omega_n, b.name, b.why,
                                 d.auto_bandwidth && b.name == d.binding ? "  <- binding" : ""));
   }
-  lines.push_back(fmt::format("ω_n = {:.4g} rad/s ({}), ζ = {:.3g} ({}), K_x = {:.4g} 1/s ({}), "
-                              "v_min = {:.3g} m/s ({})",
+  lines.push_back(Printf("ω_n = %.4g rad/s (%s), ζ = %.3g (%s), K_x = %.4g 1/s (%s), "
+                              "v_min = %.3g m/s (%s)",
                               s.omega_n, d.auto_bandwidth ? "auto: " + d.binding : "configured",
                               s.zeta, d.auto_damping ? "auto" : "configured", s.kx,
                               d.auto_kx ? "auto" : "configured", s.v_min_mps,
                               d.auto_v_min ? "auto" : "configured"));
-  lines.push_back(fmt::format(
-      "at the planner's {:.3g} m/s: K_y = ω_n²/v² = {:.5g} 1/m², {} = {:.4g}, K_x = {:.4g} 1/s",
+  lines.push_back(Printf(
+      "at the planner's %.3g m/s: K_y = ω_n²/v² = %.5g 1/m², %s = %.4g, K_x = %.4g 1/s",
       d.design_speed_mps, d.gains_at_design_speed.ky,
       s.law == TrackingLawForm::kKanayama ? "K_θ = 2ζω_n/v" : "K_h = 2ζω_n", d.gains_at_design_speed.kh,
       d.gains_at_design_speed.kx));
