@@ -14,6 +14,7 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 option(DIFFCTL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DIFFCTL_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
 option(DIFFCTL_BUILD_TESTS "Build the unit tests" ON)
 option(DIFFCTL_BUILD_BENCH "Build the Google Benchmark binary" ON)
 
@@ -21,6 +22,10 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 if(DIFFCTL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(DIFFCTL_SANITIZE_THREAD)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

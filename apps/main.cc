@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 
 #include "config/scenario.h"
+#include "apps/rt_bench.h"
 #include "apps/tune.h"
 #include "io/log_writer.h"
 #include "io/summary_json.h"
@@ -152,6 +153,22 @@ int main(int argc, char** argv) {
   tune->add_option("--seeds", tune_options.seeds, "Seeds per candidate of --search")
       ->check(CLI::Range(1, 1000));
 
+  diffctl::RtBenchOptions rt_options;
+  CLI::App* rt_bench = app.add_subcommand(
+      "rt-bench",
+      "Run the periodic-task mechanism alone and print its wake-up latency, period error and "
+      "overruns as JSON (compare with cyclictest).");
+  rt_bench->add_option("--rate", rt_options.rate_hz, "Activation rate [Hz]")
+      ->check(CLI::Range(0.1, 100000.0));
+  rt_bench->add_option("--seconds", rt_options.seconds, "How long [s]")
+      ->check(CLI::Range(0.01, 86400.0));
+  rt_bench->add_option("--priority", rt_options.priority, "SCHED_FIFO priority, 0 for SCHED_OTHER")
+      ->check(CLI::Range(0, 99));
+  rt_bench->add_option("--cpu", rt_options.cpu, "Pin to this CPU (-1: none)")
+      ->check(CLI::Range(-1, 1023));
+  bool no_mlock = false;
+  rt_bench->add_flag("--no-mlock", no_mlock, "Do not lock memory (mlockall)");
+
   std::string check_path;
   CLI::App* check =
       app.add_subcommand("check", "Validate a config or scenario file and report the first error.");
@@ -168,6 +185,10 @@ int main(int argc, char** argv) {
   }
   try {
     if (tune->parsed()) return diffctl::RunTune(tune_options);
+    if (rt_bench->parsed()) {
+      rt_options.lock_memory = !no_mlock;
+      return diffctl::RunRtBench(rt_options);
+    }
     if (sim->parsed()) return RunSim(scenario_path, overrides, log_path, summary_path, quiet, seeds);
     if (check->parsed()) {
       if (check_config) {

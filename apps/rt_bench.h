@@ -1,0 +1,25 @@
+// `diffctl rt-bench`: the periodic-task mechanism alone (DESIGN.md §4): one
+// task with an empty body at the given rate and priority, its wake-up
+// latency, period error and overruns as JSON, comparable with cyclictest.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "runtime/timing_stats.h"
+
+namespace diffctl {
+
+struct RtBenchOptions {
+  double rate_hz = 1000.0;
+  double seconds = 10.0;
+  int priority = 80;  // SCHED_FIFO priority; 0: SCHED_OTHER
+  int cpu = -1;       // pin to this CPU; -1: no pinning
+  bool lock_memory = true;
+};
+
+int RunRtBench(const RtBenchOptions& options);
+
+/// A task's statistics as JSON (µs), also for `diffctl run`'s summary.
+nlohmann::ordered_json TaskStatsToJson(const TaskStats& stats);
+
+}  // namespace diffctl
