@@ -15,6 +15,7 @@
 
 #include "config/scenario.h"
 #include "apps/rt_bench.h"
+#include "apps/run.h"
 #include "apps/tune.h"
 #include "io/log_writer.h"
 #include "io/summary_json.h"
@@ -153,6 +154,25 @@ int main(int argc, char** argv) {
   tune->add_option("--seeds", tune_options.seeds, "Seeds per candidate of --search")
       ->check(CLI::Range(1, 1000));
 
+  diffctl::RunOptions run_options;
+  CLI::App* run = app.add_subcommand(
+      "run",
+      "Run the controller in real time on the simulated robot (periodic SCHED_FIFO tasks; "
+      "Ctrl-C stops it with the log flushed and the timing summary printed).");
+  run->add_option("--config", run_options.config_path,
+                  "Robot config (default: the built-in defaults, the chapter's robot)")
+      ->check(CLI::ExistingFile);
+  run->add_option("--script", run_options.script_path,
+                  "Play this scenario's robot, camera and commands in real time")
+      ->check(CLI::ExistingFile);
+  run->add_option("--set", run_options.overrides, "Override a key, SECTION.KEY=VALUE (as for sim)");
+  run->add_option("--log", run_options.log_path, "Write the per-cycle log (CSV, DESIGN.md §7)");
+  run->add_option("--summary", run_options.summary_path,
+                  "Write the run's summary and per-task timing statistics (JSON)");
+  run->add_option("--duration", run_options.duration_s, "Stop after S seconds (default: Ctrl-C)")
+      ->check(CLI::Range(0.0, 1e7));
+  run->add_flag("-q,--quiet", run_options.quiet, "No status lines");
+
   diffctl::RtBenchOptions rt_options;
   CLI::App* rt_bench = app.add_subcommand(
       "rt-bench",
@@ -185,6 +205,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (tune->parsed()) return diffctl::RunTune(tune_options);
+    if (run->parsed()) return diffctl::RunRealtime(run_options);
     if (rt_bench->parsed()) {
       rt_options.lock_memory = !no_mlock;
       return diffctl::RunRtBench(rt_options);

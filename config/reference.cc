@@ -85,8 +85,8 @@ given), and `controller.period × runtime.physics_rate` and
 
 **Not in effect yet.** Keys whose *in effect* column says "not yet" are
 read and validated but do nothing in this version; setting one to a value
-other than its default gives a warning such as `controller.kv = 3 has no
-effect yet (MRAC arrives with issue 4)` (restating a default, as
+other than its default gives a warning such as `supervisor.command_timeout = 1
+has no effect yet (the command watchdog arrives with issue 7)` (restating a default, as
 `profiles/rac.yaml` does, is quiet). Likewise the keys of the gain mode
 not chosen (`kx`, `ky`, `kh` under `controller.gains: bandwidth`;
 `bandwidth`, `damping`, `longitudinal_bandwidth`, `schedule_speed_min`

@@ -163,7 +163,7 @@ constexpr Availability kMrac{4, true, ""};
 constexpr Availability kEncoder{3, true, ""};
 constexpr Availability kEkf{3, true, ""};
 constexpr Availability kGains{5, true, ""};
-constexpr Availability kRealTime{6, false, "the real-time host"};
+constexpr Availability kRealTime{6, true, ""};
 constexpr Availability kWatchdog{7, false, "the command watchdog"};
 constexpr Availability kDynamicPlant{4, true, ""};
 constexpr Availability kOdometryPlant{3, true, ""};

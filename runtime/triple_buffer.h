@@ -24,6 +24,8 @@ class TripleBuffer {
  public:
   TripleBuffer() = default;
   explicit TripleBuffer(const T& initial) { slots_.fill(initial); }
+  /// Before the threads start: every slot = value.
+  void Reset(const T& value) { slots_.fill(value); }
 
   /// Writer: the slot to fill; then Publish().
   T& back() { return slots_[back_]; }

@@ -56,6 +56,14 @@ check "tune --set with a bad key exits non-zero" "[ $? -ne 0 ] && grep -q 'unkno
 check "tune --search needs a scenario" "[ $? -ne 0 ] && grep -q -- '--search needs --scenario' '$tmp/err'"
 "$bin" tune --scenario scenarios/bench/step_offset.yaml --search --set planner.speed=0.3 > "$tmp/search" 2>&1
 check "tune --search prints a snippet" "[ $? -eq 0 ] && grep -q '<- best' '$tmp/search' && grep -q '^  bandwidth: ' '$tmp/search' && grep -q '^  damping: ' '$tmp/search'"
+"$bin" run --duration 3 --log "$tmp/run.csv" --summary "$tmp/run.json" -q > "$tmp/runout" 2> "$tmp/runerr"
+check "run --duration 3 exits 0" "[ $? -eq 0 ]"
+check "run prints the timing table" "grep -q 'control ' '$tmp/runout' && grep -q 'wake min' '$tmp/runout'"
+check "run's log has a row per control period (52 ms: about 57 in 3 s)" "[ \$((\$(wc -l < '$tmp/run.csv') - 1)) -ge 50 ] && [ \$((\$(wc -l < '$tmp/run.csv') - 1)) -le 60 ]"
+check "run's log rows are one period apart, but for counted overruns" "awk -F, 'NR > 2 && \$1 - prev > 0.078 {gaps++} NR > 1 {prev = \$1} END {print gaps + 0}' '$tmp/run.csv' | { read g; o=\$(grep -A2 '\"control\"' '$tmp/run.json' | grep -o '\"overruns\": [0-9]*' | grep -o '[0-9]*\$'); [ \"\$g\" -le \"\${o:-0}\" ]; }"
+check "run's summary has per-task timing" "grep -q '\"wake_latency\"' '$tmp/run.json' && grep -q '\"telemetry\"' '$tmp/run.json'"
+"$bin" rt-bench --rate 500 --seconds 0.5 > "$tmp/rt.json" 2> /dev/null
+check "rt-bench prints JSON stats" "[ $? -eq 0 ] && grep -q '\"p99_us\"' '$tmp/rt.json' && grep -q '\"activations\"' '$tmp/rt.json'"
 "$bin" sim /nonexistent.yaml > "$tmp/out" 2>&1
 check "missing file exits non-zero" "[ $? -ne 0 ]"
 

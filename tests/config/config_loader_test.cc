@@ -335,12 +335,9 @@ TEST(ConfigLoader, WarningsForKeysNotInEffect) {
       "controller: {kv: 3}\nsupervisor: {command_timeout: 1}\nruntime: {priorities: {vision: "
       "30}}\n",
       "a.yaml", &warnings);
-  EXPECT_THAT(
-      warnings,
-      ElementsAre("supervisor.command_timeout = 1 has no effect yet (the command watchdog "
-                  "arrives with issue 7)",
-                  "runtime.priorities.vision = 30 has no effect yet (the real-time host arrives "
-                  "with issue 6)"));
+  // runtime.* are in effect since issue 6: only the watchdog warns.
+  EXPECT_THAT(warnings, ElementsAre("supervisor.command_timeout = 1 has no effect yet (the command "
+                                    "watchdog arrives with issue 7)"));
   // A key that is in effect gives no warning; nor does a key left at its default.
   warnings.clear();
   LoadConfigText("controller: {kv: 3, bandwidth: 8}\n", "a.yaml", &warnings);

@@ -66,13 +66,11 @@ TEST(Schema, SectionsFollowDesign) {
 
 // The keys in effect in this version (issue 2), as listed in the brief.
 TEST(Schema, KeysNotInEffectAreThoseOfLaterIssues) {
-  // Issues 2–5 put every key in effect but the real-time host (issue 6) and
-  // the command watchdog (issue 7).
+  // Issues 2–6 put every key in effect but the command watchdog (issue 7).
   std::set<std::string> expected = {"supervisor.command_timeout"};
   std::set<std::string> actual;
   for (const KeySpec& key : Schema()) {
     const std::string path(key.path);
-    if (path.starts_with("runtime.") && path != "runtime.physics_rate") expected.insert(path);
     if (!key.availability.in_effect) actual.insert(path);
   }
   EXPECT_EQ(actual, expected);
@@ -83,6 +81,7 @@ TEST(Schema, IssuesOfPendingKeys) {
   EXPECT_TRUE(FindKey("controller.bandwidth")->availability.in_effect);
   EXPECT_EQ(FindKey("controller.damping")->availability.issue, 5);
   EXPECT_EQ(FindKey("runtime.cpu_affinity")->availability.issue, 6);
+  EXPECT_TRUE(FindKey("runtime.cpu_affinity")->availability.in_effect);
   EXPECT_EQ(FindKey("supervisor.command_timeout")->availability.issue, 7);
 }
 

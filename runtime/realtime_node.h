@@ -1,0 +1,60 @@
+// The real-time node (DESIGN.md §1, issue 6): the control cycle on a hard
+// periodic task of the highest priority, the supervisor every
+// supervisor.period, the simulated robot's physics and vision tasks, a task
+// that plays a script's commands at their times, and the log task at the
+// lowest priority. Between them only lock-free mailboxes; the control task
+// never waits, locks, allocates or makes a blocking call: when the log is
+// slow its rows are dropped and counted.
+//
+// The same ControlCycle and Supervisor as the lockstep host
+// (runtime/lockstep.h).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "config/scenario.h"
+#include "core/control_cycle.h"
+#include "runtime/lockstep.h"
+#include "runtime/periodic_task.h"
+#include "runtime/timing_stats.h"
+
+namespace diffctl {
+
+/// What the status callback sees, about once a second.
+struct NodeStatus {
+  double t_s = 0.0;
+  Pose2 estimate, truth;
+  MotionMode mode = MotionMode::kIdle;
+  MracTheta theta{};
+  std::int64_t cycles = 0, overruns = 0;
+};
+
+struct NodeSummary {
+  double wall_s = 0.0;
+  std::int64_t cycles = 0;
+  std::int64_t log_rows = 0, log_dropped = 0;
+  std::int64_t commands_sent = 0, commands_accepted = 0, commands_rejected = 0;
+  std::int64_t frames_lost = 0;
+  bool halted_by_overruns = false;
+  TaskStats control, supervisor, physics, vision, script, log;
+  std::vector<std::string> messages;  // privilege and memory-lock notes, once each
+  RealtimeCapability capability;
+  bool realtime = false;  // the control task got SCHED_FIFO
+  std::string final_mode;
+  Pose2 final_estimate, final_truth;
+};
+
+/// Runs `scenario`'s robot (params, plant, vision) in real time with its
+/// commands played at their times (events are not played). `log` (may be
+/// null) receives the rows on the log task. Returns when `stop` is set or
+/// after `duration_s` (≤ 0: only `stop`). `status` (may be empty) is called
+/// on the calling thread about once a second.
+NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSink* log,
+                            const std::atomic<bool>& stop,
+                            const std::function<void(const NodeStatus&)>& status = {});
+
+}  // namespace diffctl
