@@ -168,7 +168,8 @@ int main(int argc, char** argv) {
   run->add_option("--set", run_options.overrides, "Override a key, SECTION.KEY=VALUE (as for sim)");
   run->add_option("--log", run_options.log_path, "Write the per-cycle log (CSV, DESIGN.md §7)");
   run->add_option("--summary", run_options.summary_path,
-                  "Write the run's summary and per-task timing statistics (JSON)");
+                  "Write the run's summary and per-task timing statistics (JSON; default with "
+                  "--log: beside the log, X.csv -> X.json)");
   run->add_option("--duration", run_options.duration_s, "Stop after S seconds (default: Ctrl-C)")
       ->check(CLI::Range(0.0, 1e7));
   run->add_flag("-q,--quiet", run_options.quiet, "No status lines");

@@ -88,7 +88,16 @@ int RunRealtime(const RunOptions& o) {
   PrintTiming("command", sum.script);
   PrintTiming("telemetry", sum.log);
 
-  if (!o.summary_path.empty()) {
+  // The summary goes to --summary, or beside the log as its companion (X.csv → X.json).
+  std::string summary_path = o.summary_path;
+  if (summary_path.empty() && !o.log_path.empty()) {
+    const std::size_t dot = o.log_path.rfind('.');
+    summary_path = (dot == std::string::npos || o.log_path.find('/', dot) != std::string::npos
+                        ? o.log_path
+                        : o.log_path.substr(0, dot)) +
+                   ".json";
+  }
+  if (!summary_path.empty()) {
     nlohmann::ordered_json j;
     j["wall_s"] = sum.wall_s;
     j["cycles"] = sum.cycles;
@@ -112,9 +121,9 @@ int RunRealtime(const RunOptions& o) {
                    {"vision", TaskStatsToJson(sum.vision)},
                    {"command", TaskStatsToJson(sum.script)},
                    {"telemetry", TaskStatsToJson(sum.log)}};
-    std::ofstream out(o.summary_path);
+    std::ofstream out(summary_path);
     out << j.dump(2) << '\n';
-    if (!out) throw std::runtime_error(fmt::format("cannot write the summary '{}'", o.summary_path));
+    if (!out) throw std::runtime_error(fmt::format("cannot write the summary '{}'", summary_path));
   }
   return 0;
 }

@@ -62,6 +62,8 @@ check "run prints the timing table" "grep -q 'control ' '$tmp/runout' && grep -q
 check "run's log has a row per control period (52 ms: about 57 in 3 s)" "[ \$((\$(wc -l < '$tmp/run.csv') - 1)) -ge 50 ] && [ \$((\$(wc -l < '$tmp/run.csv') - 1)) -le 60 ]"
 check "run's log rows are one period apart, but for counted overruns" "awk -F, 'NR > 2 && \$1 - prev > 0.078 {gaps++} NR > 1 {prev = \$1} END {print gaps + 0}' '$tmp/run.csv' | { read g; o=\$(grep -A2 '\"control\"' '$tmp/run.json' | grep -o '\"overruns\": [0-9]*' | grep -o '[0-9]*\$'); [ \"\$g\" -le \"\${o:-0}\" ]; }"
 check "run's summary has per-task timing" "grep -q '\"wake_latency\"' '$tmp/run.json' && grep -q '\"telemetry\"' '$tmp/run.json'"
+"$bin" run --duration 0.5 --log "$tmp/companion.csv" -q > /dev/null 2>&1
+check "run writes the log's companion JSON" "[ -s '$tmp/companion.json' ] && grep -q '\"timing\"' '$tmp/companion.json'"
 "$bin" rt-bench --rate 500 --seconds 0.5 > "$tmp/rt.json" 2> /dev/null
 check "rt-bench prints JSON stats" "[ $? -eq 0 ] && grep -q '\"p99_us\"' '$tmp/rt.json' && grep -q '\"activations\"' '$tmp/rt.json'"
 "$bin" sim /nonexistent.yaml > "$tmp/out" 2>&1
