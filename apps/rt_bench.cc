@@ -52,9 +52,7 @@ int RunRtBench(const RtBenchOptions& o) {
   MonotonicClock clock;
   PeriodicTask task(req, plan, &clock, [] {});
   task.Start();
-  MonotonicClock wall;
-  const std::int64_t end = wall.NowNs() + static_cast<std::int64_t>(std::llround(o.seconds * 1e9));
-  wall.SleepUntilNs(end);
+  clock.SleepUntilNs(clock.NowNs() + static_cast<std::int64_t>(std::llround(o.seconds * 1e9)));
   task.Stop();
 
   nlohmann::ordered_json out;

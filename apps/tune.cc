@@ -51,12 +51,14 @@ int RunTune(const TuneOptions& o) {
   Params params;
   GainContext context;  // a real robot: MRAC inner loop, a camera
   std::string what = "built-in defaults";
+  if (!o.scenario_path.empty() && !o.config_path.empty()) {
+    throw std::runtime_error("give --config or --scenario, not both (a scenario names its config)");
+  }
+  if (!o.overrides.empty() && o.scenario_path.empty()) {
+    throw std::runtime_error("--set applies to --scenario's file; give --scenario FILE");
+  }
   if (!o.scenario_path.empty()) {
-    std::vector<std::string> sets = o.overrides;
-    scenario = LoadScenarioFile(o.scenario_path, sets);
-    if (!o.config_path.empty()) {
-      throw std::runtime_error("give --config or --scenario, not both (a scenario names its config)");
-    }
+    scenario = LoadScenarioFile(o.scenario_path, o.overrides);
     params = scenario.params;
     context = GainContextOf(scenario);
     what = o.scenario_path + (scenario.config_path.empty() ? "" : " (config " + scenario.config_path + ")");
@@ -71,11 +73,9 @@ int RunTune(const TuneOptions& o) {
   for (const std::string& line : DescribeDesign(design)) fmt::print("{}\n", line);
   fmt::print("\n");
 
-  if (design.schedule.mode == GainMode::kBandwidth || o.scenario_path.empty()) {
-    // The standard step: 10 cm beside the line, heading 0.3 rad further away.
-    PrintPrediction(PredictStep(params, design, params.planner.speed_mps, 0.1, 0.3, 20.0),
-                    "predicted step");
-  }
+  // The standard step: 10 cm beside the line, heading 0.3 rad further away.
+  PrintPrediction(PredictStep(params, design, params.planner.speed_mps, 0.1, 0.3, 20.0),
+                  "predicted step");
   if (o.scenario_path.empty()) return 0;
 
   if (!o.search) {

@@ -209,8 +209,7 @@ StepPrediction PredictStep(const Params& p, const GainDesign& d, double v, doubl
       sum_y2 += robot.y * robot.y;
       const Pose2 ref{v * t, 0.0, 0.0};
       const PoseError e = ComputePoseError(robot, ref);
-      const TrackingGains gk = GainsAt(d.schedule, v);
-      const Twist2 raw = TrackingLaw(p.controller.law, gk, e, {v, 0.0});
+      const Twist2 raw = TrackingLaw(p.controller.law, g, e, {v, 0.0});
       const LimitedTwist lim = LimitTwist(p.limits, geometry, raw);
       if (lim.clamped || lim.wheel_saturated) ++out.sampled_saturated_cycles;
       robot = IntegrateUnicycle(robot, lim.twist, T);

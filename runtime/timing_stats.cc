@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 
 namespace diffctl {
@@ -57,24 +56,5 @@ std::int64_t Histogram::Percentile(double p) const {
 
 TaskStats::TaskStats()
     : wake_latency(0, 1000, 20000), period_error(-10'000'000, 1000, 20000), execution(0, 1000, 20000) {}
-
-std::string HistogramJson(const Histogram& h) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf,
-                "{\"min_us\": %.3f, \"mean_us\": %.3f, \"p99_us\": %.3f, \"p999_us\": %.3f, "
-                "\"max_us\": %.3f, \"count\": %lld}",
-                h.min_ns() * 1e-3, h.mean_ns() * 1e-3, h.Percentile(0.99) * 1e-3,
-                h.Percentile(0.999) * 1e-3, h.max_ns() * 1e-3, static_cast<long long>(h.count()));
-  return buf;
-}
-
-std::string TaskStatsJson(const TaskStats& s) {
-  return "{\"activations\": " + std::to_string(s.activations) +
-         ", \"overruns\": " + std::to_string(s.overruns) + ", \"skipped\": " +
-         std::to_string(s.skipped) + ", \"max_consecutive_overruns\": " +
-         std::to_string(s.max_consecutive_overruns) + ", \"wake_latency\": " +
-         HistogramJson(s.wake_latency) + ", \"period_error\": " + HistogramJson(s.period_error) +
-         ", \"execution\": " + HistogramJson(s.execution) + "}";
-}
 
 }  // namespace diffctl

@@ -6,7 +6,6 @@
 #pragma once
 
 #include <cstdint>
-#include <string>
 #include <vector>
 
 namespace diffctl {
@@ -47,11 +46,5 @@ struct TaskStats {
   std::int64_t skipped = 0;    // activations not run to keep the phase after an overrun
   std::int64_t max_consecutive_overruns = 0;
 };
-
-/// "min / mean / p99 / p99.9 / max" of a histogram in µs, as JSON text:
-/// {"min_us": .., "mean_us": .., "p99_us": .., "p999_us": .., "max_us": .., "count": ..}
-std::string HistogramJson(const Histogram& h);
-/// The task's statistics as a JSON object (text).
-std::string TaskStatsJson(const TaskStats& s);
 
 }  // namespace diffctl

@@ -34,19 +34,18 @@ class StepSink : public CycleSink {
       m.y0_m = y;
       m.h0_rad = h;
       sign0 = y > 0.0 ? 1.0 : (y < 0.0 ? -1.0 : (h > 0.0 ? 1.0 : -1.0));
+      t0 = r.t_s;  // the step starts here
     }
     m.speed_mps = std::max(m.speed_mps, std::abs(r.reference.twist.v));
-    if (std::abs(y) > kSettleY_m || std::abs(h) > kSettleH_rad) m.settle_s = r.t_s - t0();
+    if (std::abs(y) > kSettleY_m || std::abs(h) > kSettleH_rad) m.settle_s = r.t_s - t0;
     m.overshoot_m = std::max(m.overshoot_m, -sign0 * y);
     m.peak_turn_radps = std::max(m.peak_turn_radps, std::abs(r.desired.w - r.reference.twist.w));
     ey2 += y * y;
     ++ey_n;
-    if (first_t < 0.0) first_t = r.t_s;
   }
-  double t0() const { return first_t < 0.0 ? 0.0 : first_t; }
 
   MeasuredStep m;
-  double sign0 = 1.0, xt2 = 0.0, ey2 = 0.0, first_t = -1.0;
+  double sign0 = 1.0, xt2 = 0.0, ey2 = 0.0, t0 = 0.0;
   std::int64_t xt_n = 0, ey_n = 0;
 };
 

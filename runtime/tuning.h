@@ -19,7 +19,7 @@ struct MeasuredStep {
   double speed_mps = 0;   // the largest |v_r| of the run
   double y0_m = 0;        // the robot's offset from the reference at the start, left +
   double h0_rad = 0;      // and its heading relative to the reference's
-  double settle_s = 0;    // last time |offset| > 5 mm or |heading| > 0.05 rad
+  double settle_s = 0;    // last time |offset| > 5 mm or |heading| > 0.05 rad, from the first tracked cycle
   double overshoot_m = 0; // largest excursion past the reference, opposite to y0
   double peak_turn_radps = 0;      // largest |ω_d − ω_r|
   double rms_cross_track_m = 0;    // of the true pose to the path (NaN when none)

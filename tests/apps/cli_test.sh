@@ -52,6 +52,8 @@ check "tune predicts a step" "grep -q 'predicted step' '$tmp/tune'"
 check "tune --scenario measures" "[ $? -eq 0 ] && grep -q 'measured in lockstep' '$tmp/tune2' && grep -q 'settles in 0.540 s (predicted' '$tmp/tune2'"
 "$bin" tune --scenario scenarios/bench/step_offset.yaml --search --set sim.x=1 > "$tmp/out" 2> "$tmp/err"
 check "tune --set with a bad key exits non-zero" "[ $? -ne 0 ] && grep -q 'unknown section' '$tmp/err'"
+"$bin" tune --config profiles/r0.yaml --set controller.kx=1 > "$tmp/out" 2> "$tmp/err"
+check "tune --set without a scenario is refused" "[ $? -ne 0 ] && grep -q -- '--set applies to --scenario' '$tmp/err'"
 "$bin" tune --search > "$tmp/out" 2> "$tmp/err"
 check "tune --search needs a scenario" "[ $? -ne 0 ] && grep -q -- '--search needs --scenario' '$tmp/err'"
 "$bin" tune --scenario scenarios/bench/step_offset.yaml --search --set planner.speed=0.3 > "$tmp/search" 2>&1
