@@ -6,6 +6,7 @@
 #include <exception>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
@@ -163,7 +164,7 @@ int main(int argc, char** argv) {
                   "Robot config (default: the built-in defaults, the chapter's robot)")
       ->check(CLI::ExistingFile);
   run->add_option("--script", run_options.script_path,
-                  "Play this scenario's robot, camera and commands in real time")
+                  "Play this scenario's robot, camera, commands and events in real time")
       ->check(CLI::ExistingFile);
   run->add_option("--set", run_options.overrides, "Override a key, SECTION.KEY=VALUE (as for sim)");
   run->add_option("--log", run_options.log_path, "Write the per-cycle log (CSV, DESIGN.md §7)");
@@ -183,7 +184,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 100000.0));
   rt_bench->add_option("--seconds", rt_options.seconds, "How long [s]")
       ->check(CLI::Range(0.01, 86400.0));
-  rt_bench->add_option("--priority", rt_options.priority, "SCHED_FIFO priority, 0 for SCHED_OTHER")
+  rt_bench
+      ->add_option("--policy", rt_options.policy, "Scheduling policy: fifo (SCHED_FIFO) or other")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, diffctl::SchedulingPolicy>{
+              {"fifo", diffctl::SchedulingPolicy::kFifo}, {"other", diffctl::SchedulingPolicy::kOther}},
+          CLI::ignore_case));
+  rt_bench->add_option("--priority", rt_options.priority, "SCHED_FIFO priority 1-99 (0: SCHED_OTHER)")
       ->check(CLI::Range(0, 99));
   rt_bench->add_option("--cpu", rt_options.cpu, "Pin to this CPU (-1: none)")
       ->check(CLI::Range(-1, 1023));

@@ -13,6 +13,15 @@
 namespace diffctl {
 namespace {
 
+// The issue-6 interface: {"min", "mean", "p99", "p999", "max"} in µs.
+nlohmann::ordered_json Brief(const Histogram& h) {
+  return {{"min", h.min_ns() * 1e-3},
+          {"mean", h.mean_ns() * 1e-3},
+          {"p99", h.Percentile(0.99) * 1e-3},
+          {"p999", h.Percentile(0.999) * 1e-3},
+          {"max", h.max_ns() * 1e-3}};
+}
+
 nlohmann::ordered_json Json(const Histogram& h) {
   return {{"min_us", h.min_ns() * 1e-3},       {"mean_us", h.mean_ns() * 1e-3},
           {"p99_us", h.Percentile(0.99) * 1e-3}, {"p999_us", h.Percentile(0.999) * 1e-3},
@@ -40,7 +49,8 @@ int RunRtBench(const RtBenchOptions& o) {
   req.name = "rt-bench";
   req.period_s = 1.0 / o.rate_hz;
   req.priority = o.priority;
-  req.policy = o.priority > 0 ? SchedulingPolicy::kFifo : SchedulingPolicy::kOther;
+  req.policy = o.policy == SchedulingPolicy::kFifo && o.priority > 0 ? SchedulingPolicy::kFifo
+                                                                     : SchedulingPolicy::kOther;
   req.cpu = o.cpu;
   const TaskPlan plan = PlanTask(req, cap);
   if (!plan.message.empty()) fmt::print(stderr, "diffctl: warning: {}\n", plan.message);
@@ -56,15 +66,21 @@ int RunRtBench(const RtBenchOptions& o) {
   task.Stop();
 
   nlohmann::ordered_json out;
+  const TaskStats& st = task.stats();
   out["rate_hz"] = o.rate_hz;
   out["seconds"] = o.seconds;
+  out["samples"] = st.activations;
+  out["overruns"] = st.overruns;
   out["policy"] = task.realtime() ? "fifo" : "other";
   out["priority"] = task.realtime() ? plan.priority : 0;
   out["cpu"] = o.cpu;
   out["memory_locked"] = o.lock_memory && lock_message.empty();
   out["kernel"] = cap.kernel;
   out["preempt_rt"] = cap.preempt_rt;
-  out["task"] = TaskStatsToJson(task.stats());
+  out["latency_us"] = Brief(st.wake_latency);
+  out["period_error_us"] = Brief(st.period_error);
+  out["exec_us"] = Brief(st.execution);
+  out["task"] = TaskStatsToJson(st);  // the same with counts, as in diffctl run's summary
   std::cout << out.dump(2) << '\n';
   return 0;
 }

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/params.h"
 #include "runtime/timing_stats.h"
 
 namespace diffctl {
@@ -12,6 +13,7 @@ namespace diffctl {
 struct RtBenchOptions {
   double rate_hz = 1000.0;
   double seconds = 10.0;
+  SchedulingPolicy policy = SchedulingPolicy::kFifo;
   int priority = 80;  // SCHED_FIFO priority; 0: SCHED_OTHER
   int cpu = -1;       // pin to this CPU; -1: no pinning
   bool lock_memory = true;

@@ -70,9 +70,9 @@ int RunRealtime(const RunOptions& o) {
   for (const std::string& m : sum.messages) fmt::print(stderr, "diffctl: warning: {}\n", m);
 
   fmt::print("diffctl run: {:.2f} s, {} control cycles, {} log rows ({} dropped), {} of {} commands "
-             "accepted, final mode {}\n",
+             "accepted, {} events played, final mode {}\n",
              sum.wall_s, sum.cycles, sum.log_rows, sum.log_dropped, sum.commands_accepted,
-             sum.commands_sent, sum.final_mode);
+             sum.commands_sent, sum.events_applied, sum.final_mode);
   fmt::print("control task: {}{}; kernel {}{}\n", sum.realtime ? "SCHED_FIFO" : "SCHED_OTHER",
              sum.halted_by_overruns ? ", halted by the overrun policy" : "", sum.capability.kernel,
              sum.capability.preempt_rt ? " (PREEMPT_RT)" : " (not PREEMPT_RT)");
@@ -107,6 +107,7 @@ int RunRealtime(const RunOptions& o) {
     j["commands_accepted"] = sum.commands_accepted;
     j["commands_rejected"] = sum.commands_rejected;
     j["frames_lost"] = sum.frames_lost;
+    j["events_applied"] = sum.events_applied;
     j["halted_by_overruns"] = sum.halted_by_overruns;
     j["realtime"] = sum.realtime;
     j["preempt_rt"] = sum.capability.preempt_rt;

@@ -9,6 +9,7 @@
 #include "core/pose_error.h"
 #include "runtime/pose_source.h"
 #include "sim/camera.h"
+#include "sim/disturbances.h"
 #include "sim/dynamic_plant.h"
 #include "sim/encoders.h"
 #include "sim/kinematic_plant.h"
@@ -74,13 +75,6 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   auto wheel_angles = [&] {
     return dynamic ? dynamic_plant->wheel_angle_rad() : kinematic.wheel_angle_rad();
   };
-  // Disturbances with a duration end at t + duration.
-  struct Pending {
-    double t_end;
-    EventType type;
-    int wheel;
-  };
-  std::vector<Pending> ongoing;
   const Encoders encoders(params.encoder, params.motor.gear_ratio);
   Camera camera(scenario.vision, scenario.seed);
   SimCameraSource camera_source(&camera);
@@ -91,15 +85,13 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   PolylineTracker polyline(max_path);
   bool on_polyline = false;
 
-  // Blackouts are known in advance; kidnaps and outliers happen at their time.
+  DisturbancePlayer disturbances(scenario.events, &camera, dynamic ? &*dynamic_plant : nullptr,
+                                 dynamic ? nullptr : &kinematic);
+  // The blackouts (and 0.1 s after each) are left out of the estimate's metrics.
   std::vector<std::pair<double, double>> blackouts;
   for (const EventSpec& e : scenario.events) {
-    if (e.type == EventType::kVisionBlackout) {
-      camera.Blackout(e.t_s, e.t_s + e.duration_s);
-      blackouts.emplace_back(e.t_s, e.t_s + e.duration_s + 0.1);
-    }
+    if (e.type == EventType::kVisionBlackout) blackouts.emplace_back(e.t_s, e.t_s + e.duration_s + 0.1);
   }
-  std::size_t next_event = 0;
 
   RunSummary summary;
   summary.gain_design = DescribeDesign(cycle.gain_design());
@@ -123,36 +115,7 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   std::int64_t to_control = 0, to_supervisor = 0;
   for (std::int64_t n = 0;; ++n) {
     const double t = static_cast<double>(n) / rate;
-    for (; next_event < scenario.events.size() && scenario.events[next_event].t_s <= t + 1e-12;
-         ++next_event) {
-      const EventSpec& e = scenario.events[next_event];
-      if (e.type == EventType::kKidnap) {  // odometry does not see it
-        if (dynamic) {
-          dynamic_plant->SetPose(e.pose);
-        } else {
-          kinematic.SetPose(e.pose);
-        }
-      }
-      if (e.type == EventType::kVisionOutlier) camera.InjectOutlier(e.offset);
-      if (dynamic && e.type == EventType::kBlockWheel) {
-        dynamic_plant->BlockWheel(e.wheel, true);
-        ongoing.push_back({e.t_s + e.duration_s, e.type, e.wheel});
-      }
-      if (dynamic && e.type == EventType::kPush) {
-        dynamic_plant->SetPushForce(e.force_N);
-        ongoing.push_back({e.t_s + e.duration_s, e.type, 0});
-      }
-    }
-    for (std::size_t i = 0; i < ongoing.size();) {
-      if (ongoing[i].t_end <= t + 1e-12) {
-        if (ongoing[i].type == EventType::kBlockWheel)
-          dynamic_plant->BlockWheel(ongoing[i].wheel, false);
-        if (ongoing[i].type == EventType::kPush) dynamic_plant->SetPushForce({0.0, 0.0});
-        ongoing.erase(ongoing.begin() + static_cast<std::ptrdiff_t>(i));
-      } else {
-        ++i;
-      }
-    }
+    disturbances.Advance(t);
     camera.Step(t, true_pose());
     if (to_control-- == 0) {
       to_control = control_every - 1;

@@ -42,7 +42,8 @@ struct Shared {
 
 NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSink* log,
                             const std::atomic<bool>& stop,
-                            const std::function<void(const NodeStatus&)>& status) {
+                            const std::function<void(const NodeStatus&)>& status,
+                            const NodeHooks* hooks) {
   const Params& p = scenario.params;
   NodeSummary summary;
   summary.capability = ProbeRealtime();
@@ -53,6 +54,10 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
     }
   };
   if (p.runtime.lock_memory) note(LockMemory());
+  if (scenario.plant.model == PlantModel::kKinematic) {
+    note("plant.model: kinematic is simulated in lockstep only (diffctl sim): the real-time "
+         "robot is the dynamic plant, driven by the duties");
+  }
 
   // The tasks: what each asks for, and what it gets here.
   auto request = [&](const char* name, double period_s, int priority) {
@@ -133,6 +138,7 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
     st.theta = r.theta;
     st.cycles = cycles;
     shared->status.Publish();
+    if (hooks != nullptr && hooks->after_cycle) hooks->after_cycle(cycles);
   };
   auto on_overruns = [&] {
     shared->halted_by_overruns.store(true, std::memory_order_relaxed);
@@ -207,6 +213,7 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
   summary.commands_accepted = cycle.counters().commands_accepted;
   summary.commands_rejected = cycle.counters().commands_rejected;
   summary.frames_lost = robot.frames_lost();
+  summary.events_applied = static_cast<std::int64_t>(robot.events_applied());
   summary.halted_by_overruns = shared->halted_by_overruns.load();
   summary.control = control.stats();
   summary.supervisor = supervisor_task.stats();

@@ -39,6 +39,7 @@ struct NodeSummary {
   std::int64_t log_rows = 0, log_dropped = 0;
   std::int64_t commands_sent = 0, commands_accepted = 0, commands_rejected = 0;
   std::int64_t frames_lost = 0;
+  std::int64_t events_applied = 0;
   bool halted_by_overruns = false;
   TaskStats control, supervisor, physics, vision, script, log;
   std::vector<std::string> messages;  // privilege and memory-lock notes, once each
@@ -48,13 +49,22 @@ struct NodeSummary {
   Pose2 final_estimate, final_truth;
 };
 
+/// For tests: code run inside the tasks.
+struct NodeHooks {
+  /// Runs on the control task after cycle n (1, 2, ...), inside its
+  /// measured execution time: a test makes the task overrun with it.
+  std::function<void(std::int64_t n)> after_cycle;
+};
+
 /// Runs `scenario`'s robot (params, plant, vision) in real time with its
-/// commands played at their times (events are not played). `log` (may be
-/// null) receives the rows on the log task. Returns when `stop` is set or
-/// after `duration_s` (≤ 0: only `stop`). `status` (may be empty) is called
-/// on the calling thread about once a second.
+/// commands and events played at their times. The robot is the dynamic plant
+/// (`plant.model: kinematic` has no duties to apply: a message says so).
+/// `log` (may be null) receives the rows on the log task. Returns when `stop`
+/// is set or after `duration_s` (≤ 0: only `stop`). `status` (may be empty)
+/// is called on the calling thread about once a second.
 NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSink* log,
                             const std::atomic<bool>& stop,
-                            const std::function<void(const NodeStatus&)>& status = {});
+                            const std::function<void(const NodeStatus&)>& status = {},
+                            const NodeHooks* hooks = nullptr);
 
 }  // namespace diffctl

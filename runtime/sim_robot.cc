@@ -8,7 +8,8 @@ SimRobot::SimRobot(const Scenario& scenario, Clock* clock)
       plant_(scenario.plant.initial_pose, 1.0 / scenario.params.runtime.physics_rate_hz,
              scenario.params.robot, scenario.params.motor, scenario.plant, scenario.seed),
       encoders_(scenario.params.encoder, scenario.params.motor.gear_ratio),
-      camera_(scenario.vision, scenario.seed) {
+      camera_(scenario.vision, scenario.seed),
+      disturbances_(scenario.events, &camera_, &plant_, nullptr) {
   PlantSnapshot first;
   first.encoders = {encoders_.Count(plant_.wheel_angle_rad()), 0.0};
   first.pose = plant_.pose();
@@ -34,7 +35,8 @@ void SimRobot::Stop() {
 
 // The world: the latest duty in, the plant stepped up to the wall clock (one
 // step an activation normally, more to catch up after a stall, at most 50),
-// the camera exposed at every step, the encoder snapshot out. The plant's
+// the events due played, the camera exposed at every step, the encoder
+// snapshot out. The plant's
 // time is its step count × dt, an exact time base of its own.
 void SimRobot::PhysicsStep() {
   if (duty_.Update()) plant_.SetDuty(duty_.front());
@@ -42,6 +44,7 @@ void SimRobot::PhysicsStep() {
   const auto due = static_cast<std::int64_t>(wall_s / dt_s_) + 1;
   for (int n = 0; n < 50 && (n == 0 || steps_ < due); ++n) {
     const double t = static_cast<double>(steps_) * dt_s_;
+    disturbances_.Advance(t);
     camera_.Step(t, plant_.pose());
     CameraSample sample;
     while (camera_.Pop(t, &sample)) {

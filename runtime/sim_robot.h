@@ -19,6 +19,7 @@
 #include "runtime/spsc_ring.h"
 #include "runtime/triple_buffer.h"
 #include "sim/camera.h"
+#include "sim/disturbances.h"
 #include "sim/dynamic_plant.h"
 #include "sim/encoders.h"
 
@@ -35,9 +36,9 @@ struct PlantSnapshot {
 
 class SimRobot : public Drive, public PoseSource {
  public:
-  /// The robot of `scenario` (its params, plant and vision; commands and
-  /// events are not used here). `clock` must outlive the robot; times are
-  /// seconds since Start.
+  /// The robot of `scenario`: its params, plant and vision, and its events
+  /// (DESIGN.md §6) played by the physics task at their times since Start
+  /// (the commands are not used here). `clock` must outlive the robot.
   SimRobot(const Scenario& scenario, Clock* clock);
   ~SimRobot() override;
 
@@ -57,6 +58,8 @@ class SimRobot : public Drive, public PoseSource {
   const TaskStats& physics_stats() const;
   const TaskStats& vision_stats() const;
   std::int64_t frames_lost() const { return frames_lost_.load(); }  // a ring was full
+  /// Events applied so far; read after Stop().
+  std::size_t events_applied() const { return disturbances_.applied(); }
 
  private:
   void PhysicsStep();
@@ -68,6 +71,7 @@ class SimRobot : public Drive, public PoseSource {
   DynamicPlant plant_;
   Encoders encoders_;
   Camera camera_;
+  DisturbancePlayer disturbances_;  // physics task
   std::int64_t steps_ = 0;
   TripleBuffer<WheelPair<double>> duty_;   // control → physics
   TripleBuffer<PlantSnapshot> snapshot_;   // physics → control

@@ -68,6 +68,13 @@ check "run's summary has per-task timing" "grep -q '\"wake_latency\"' '$tmp/run.
 check "run writes the log's companion JSON" "[ -s '$tmp/companion.json' ] && grep -q '\"timing\"' '$tmp/companion.json'"
 "$bin" rt-bench --rate 500 --seconds 0.5 > "$tmp/rt.json" 2> /dev/null
 check "rt-bench prints JSON stats" "[ $? -eq 0 ] && grep -q '\"p99_us\"' '$tmp/rt.json' && grep -q '\"activations\"' '$tmp/rt.json'"
+for key in rate_hz samples overruns policy preempt_rt latency_us period_error_us exec_us p999; do
+  check "rt-bench JSON has \"$key\"" "grep -q '\"$key\"' '$tmp/rt.json'"
+done
+"$bin" rt-bench --rate 500 --seconds 0.2 --policy other > "$tmp/rt_other.json" 2> /dev/null
+check "rt-bench --policy other runs SCHED_OTHER" "grep -q '\"policy\": \"other\"' '$tmp/rt_other.json'"
+"$bin" rt-bench --policy round-robin > /dev/null 2>&1
+check "rt-bench rejects an unknown --policy" "[ $? -ne 0 ]"
 "$bin" sim /nonexistent.yaml > "$tmp/out" 2>&1
 check "missing file exits non-zero" "[ $? -ne 0 ]"
 

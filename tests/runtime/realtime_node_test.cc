@@ -8,7 +8,9 @@
 
 #include <atomic>
 #include <cmath>
+#include <chrono>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "config/scenario.h"
@@ -61,6 +63,75 @@ TEST(RealtimeNodeTest, StopsWhenAsked) {
   const NodeSummary sum = RunRealtimeNode(s, 0.0, nullptr, stop);
   EXPECT_LT(sum.wall_s, 1.0);
   EXPECT_EQ(sum.final_mode, "idle");
+}
+
+// The overrun policy inside the node: cycles 10–15 are made to last 2.5
+// periods. With `halt` after 3 in a row the robot is halted (the flag set by
+// the control task's policy, honoured at the next cycle); with `warn` it goes
+// on. The sleeps make the overruns (each is certain, whatever the VM does);
+// nothing waits on them for ordering.
+Scenario OverrunScenario(const char* policy) {
+  return LoadScenarioText(
+      std::string("config: profiles/rac.yaml\ncontroller: {period: 0.02}\n"
+                  "runtime: {overrun_policy: ") + policy + ", overrun_halt_after: 3}\n"
+                  "commands:\n  - {t: 0.0, cmd: set_velocity, v: 0.2, angle: 0}\n",
+      "overrun.yaml", kRoot);
+}
+
+NodeHooks SlowCycles() {
+  NodeHooks hooks;
+  hooks.after_cycle = [](std::int64_t n) {
+    if (n >= 10 && n < 16) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  };
+  return hooks;
+}
+
+TEST(RealtimeNodeTest, OverrunPolicyHaltHaltsTheRobot) {
+  const Scenario s = OverrunScenario("halt");
+  const NodeHooks hooks = SlowCycles();
+  std::atomic<bool> stop{false};
+  const NodeSummary sum = RunRealtimeNode(s, 1.0, nullptr, stop, {}, &hooks);
+  EXPECT_TRUE(sum.halted_by_overruns);
+  EXPECT_GE(sum.control.overruns, 3);
+  EXPECT_GE(sum.control.max_consecutive_overruns, 3);
+  EXPECT_GE(sum.control.skipped, 3);  // each 50 ms cycle skipped at least 1 activation of 20 ms
+  EXPECT_EQ(sum.final_mode, "halted");
+}
+
+TEST(RealtimeNodeTest, OverrunPolicyWarnOnlyCounts) {
+  const Scenario s = OverrunScenario("warn");
+  const NodeHooks hooks = SlowCycles();
+  std::atomic<bool> stop{false};
+  const NodeSummary sum = RunRealtimeNode(s, 1.0, nullptr, stop, {}, &hooks);
+  EXPECT_FALSE(sum.halted_by_overruns);
+  EXPECT_GE(sum.control.overruns, 6);
+  EXPECT_EQ(sum.final_mode, "velocity");
+}
+
+// Events are played on the physics task at their times: the robot, standing
+// still, is kidnapped at 0.3 s and is found where it was put.
+TEST(RealtimeNodeTest, ScenarioEventsArePlayed) {
+  const Scenario s = LoadScenarioText(
+      "config: profiles/rac.yaml\n"
+      "events:\n  - {t: 0.3, event: kidnap, pose: [0.5, 0.2, 1.0]}\n"
+      "  - {t: 0.4, duration: 0.2, event: push, force: [0.0, 0.0]}\n",
+      "events.yaml", kRoot);
+  std::atomic<bool> stop{false};
+  const NodeSummary sum = RunRealtimeNode(s, 1.0, nullptr, stop);
+  EXPECT_EQ(sum.events_applied, 2);
+  EXPECT_NEAR(sum.final_truth.x, 0.5, 1e-3);
+  EXPECT_NEAR(sum.final_truth.y, 0.2, 1e-3);
+  EXPECT_NEAR(sum.final_truth.h, 1.0, 1e-3);
+}
+
+TEST(RealtimeNodeTest, KinematicPlantIsNotedAsLockstepOnly) {
+  const Scenario s = LoadScenarioText("config: profiles/rac.yaml\nplant: {model: kinematic}\n",
+                                      "kin.yaml", kRoot);
+  std::atomic<bool> stop{true};
+  const NodeSummary sum = RunRealtimeNode(s, 0.0, nullptr, stop);
+  bool noted = false;
+  for (const std::string& m : sum.messages) noted |= m.find("plant.model: kinematic") != std::string::npos;
+  EXPECT_TRUE(noted);
 }
 
 }  // namespace
