@@ -16,6 +16,7 @@
 
 #include "config/scenario.h"
 #include "apps/rt_bench.h"
+#include "apps/send.h"
 #include "apps/run.h"
 #include "apps/tune.h"
 #include "io/log_writer.h"
@@ -174,6 +175,15 @@ int main(int argc, char** argv) {
   run->add_option("--duration", run_options.duration_s, "Stop after S seconds (default: Ctrl-C)")
       ->check(CLI::Range(0.0, 1e7));
   run->add_flag("-q,--quiet", run_options.quiet, "No status lines");
+  run->add_option("--listen", run_options.listen,
+                  "Command server address HOST:PORT (default 127.0.0.1:7070; port 0: any free "
+                  "port). Off loopback it needs --token or --token-file");
+  run->add_flag("--no-listen", run_options.no_listen, "No command server");
+  run->add_option("--token", run_options.token,
+                  "Token every client must send first ({\"cmd\": \"auth\", \"token\": ...}); "
+                  "visible to other users in ps: prefer --token-file");
+  run->add_option("--token-file", run_options.token_file, "File whose first line is the token")
+      ->check(CLI::ExistingFile);
 
   diffctl::RtBenchOptions rt_options;
   CLI::App* rt_bench = app.add_subcommand(
@@ -197,6 +207,23 @@ int main(int argc, char** argv) {
   bool no_mlock = false;
   rt_bench->add_flag("--no-mlock", no_mlock, "Do not lock memory (mlockall)");
 
+  diffctl::SendOptions send_options;
+  CLI::App* send = app.add_subcommand(
+      "send",
+      "Send one command to a running `diffctl run` and print the reply (exit 1 on an error reply, "
+      "2 when the server cannot be reached). Commands:\n" + diffctl::SendUsage());
+  send->add_option("--to", send_options.to, "Server address HOST:PORT (default 127.0.0.1:7070)");
+  send->add_option("--token", send_options.token, "Token, when the server requires one");
+  send->add_option("--token-file", send_options.token_file, "File whose first line is the token")
+      ->check(CLI::ExistingFile);
+  send->add_option("--json", send_options.json, "Send this raw request line instead of COMMAND ARGS");
+  send->add_option("--timeout", send_options.timeout_s, "Seconds to wait for the connection and the reply")
+      ->check(CLI::Range(0.01, 3600.0));
+  send->add_flag("--raw", send_options.raw, "Print the reply line as it came (JSON)");
+  send->add_option("command", send_options.words, "COMMAND ARGS... (see above)");
+  send->allow_extras(false);
+  send->positionals_at_end(false);
+
   std::string check_path;
   CLI::App* check =
       app.add_subcommand("check", "Validate a config or scenario file and report the first error.");
@@ -213,6 +240,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (tune->parsed()) return diffctl::RunTune(tune_options);
+    if (send->parsed()) return diffctl::RunSend(send_options);
     if (run->parsed()) return diffctl::RunRealtime(run_options);
     if (rt_bench->parsed()) {
       rt_options.lock_memory = !no_mlock;

@@ -3,10 +3,7 @@
 // latency, period error and overruns as JSON, comparable with cyclictest.
 #pragma once
 
-#include <nlohmann/json.hpp>
-
 #include "core/params.h"
-#include "runtime/timing_stats.h"
 
 namespace diffctl {
 
@@ -20,8 +17,5 @@ struct RtBenchOptions {
 };
 
 int RunRtBench(const RtBenchOptions& options);
-
-/// A task's statistics as JSON (µs), also for `diffctl run`'s summary.
-nlohmann::ordered_json TaskStatsToJson(const TaskStats& stats);
 
 }  // namespace diffctl

@@ -1,6 +1,8 @@
 #include "apps/run.h"
 
+#include <cctype>
 #include <csignal>
+#include <sys/stat.h>
 #include <fstream>
 #include <iostream>
 #include <stdexcept>
@@ -8,8 +10,9 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "apps/rt_bench.h"
+#include "io/timing_json.h"
 #include "config/scenario.h"
+#include "io/command_server.h"
 #include "io/log_writer.h"
 #include "runtime/realtime_node.h"
 
@@ -22,13 +25,30 @@ extern "C" void OnSignal(int) { g_stop.store(true); }
 void PrintTiming(const char* name, const TaskStats& s) {
   auto us = [](std::int64_t ns) { return ns * 1e-3; };
   fmt::print("  {:<10} {:>8} {:>9} {:>7}  {:>9.1f} {:>9.1f} {:>9.1f}  {:>9.1f} {:>9.1f}  {:>8.1f} {:>8.1f}\n",
-             name, s.activations, s.overruns, s.skipped, us(s.wake_latency.min_ns()),
+             name, s.activations.value(), s.overruns.value(), s.skipped.value(), us(s.wake_latency.min_ns()),
              s.wake_latency.mean_ns() * 1e-3, us(s.wake_latency.Percentile(0.99)),
              us(s.wake_latency.Percentile(0.999)), us(s.wake_latency.max_ns()),
              us(s.execution.Percentile(0.99)), us(s.execution.max_ns()));
 }
 
 }  // namespace
+
+std::string ReadToken(const std::string& token, const std::string& token_file, std::string* warning) {
+  if (!token.empty() && !token_file.empty()) throw std::runtime_error("give --token or --token-file, not both");
+  if (token_file.empty()) return token;
+  std::ifstream in(token_file);
+  std::string line;
+  if (!in || !std::getline(in, line)) {
+    throw std::runtime_error(fmt::format("cannot read the token file '{}'", token_file));
+  }
+  while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
+  if (line.empty()) throw std::runtime_error(fmt::format("the token file '{}' is empty", token_file));
+  struct stat st {};
+  if (warning != nullptr && stat(token_file.c_str(), &st) == 0 && (st.st_mode & 077) != 0) {
+    *warning = fmt::format("the token file '{}' is readable by others (chmod 600 it)", token_file);
+  }
+  return line;
+}
 
 int RunRealtime(const RunOptions& o) {
   Scenario scenario;
@@ -44,6 +64,38 @@ int RunRealtime(const RunOptions& o) {
     scenario = LoadScenarioText(text, "diffctl run", ".", o.overrides);
   }
   for (const std::string& w : scenario.warnings) fmt::print(stderr, "diffctl: note: {}\n", w);
+
+  // The command server listens before the robot starts: a busy port is an
+  // error before anything moves.
+  std::unique_ptr<CommandServer> server;
+  if (!o.no_listen) {
+    ServerOptions so;
+    so.listen = ParseListenAddress(o.listen);
+    std::string warning;
+    so.token = ReadToken(o.token, o.token_file, &warning);
+    if (!warning.empty()) fmt::print(stderr, "diffctl: warning: {}\n", warning);
+    so.limits = scenario.params.server;
+    server = std::make_unique<CommandServer>(so, scenario.params);
+    try {
+      server->Start();
+    } catch (const std::exception& e) {
+      throw std::runtime_error(fmt::format("{} (another diffctl run? --listen HOST:PORT picks another "
+                                           "address, --no-listen none)",
+                                           e.what()));
+    }
+    if (!o.quiet) {
+      fmt::print(stderr, "diffctl: commands on {}:{}{} (try: diffctl send --to {}:{} status)\n",
+                 so.listen.host, server->port(), so.token.empty() ? "" : ", token required",
+                 so.listen.host, server->port());
+    }
+  }
+  NodeHooks hooks;
+  hooks.on_started = [&](NodePort& port) {
+    if (server) server->SetPort(&port);
+  };
+  hooks.on_stopping = [&] {
+    if (server) server->SetPort(nullptr);
+  };
 
   std::unique_ptr<CsvLogWriter> log;
   if (!o.log_path.empty()) log = std::make_unique<CsvLogWriter>(o.log_path);
@@ -63,16 +115,17 @@ int RunRealtime(const RunOptions& o) {
                s.t_s, MotionModeName(s.mode), s.estimate.x, s.estimate.y, s.estimate.h, s.truth.x,
                s.truth.y, s.theta[0], s.overruns);
   };
-  const NodeSummary sum = RunRealtimeNode(scenario, o.duration_s, log.get(), g_stop, status);
+  const NodeSummary sum = RunRealtimeNode(scenario, o.duration_s, log.get(), g_stop, status, &hooks);
+  if (server) server->Stop();
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   if (log) log->Close();
   for (const std::string& m : sum.messages) fmt::print(stderr, "diffctl: warning: {}\n", m);
 
-  fmt::print("diffctl run: {:.2f} s, {} control cycles, {} log rows ({} dropped), {} of {} commands "
-             "accepted, {} events played, final mode {}\n",
+  fmt::print("diffctl run: {:.2f} s, {} control cycles, {} log rows ({} dropped), {} commands "
+             "accepted of {} from the script and {} from clients, {} events played, final mode {}\n",
              sum.wall_s, sum.cycles, sum.log_rows, sum.log_dropped, sum.commands_accepted,
-             sum.commands_sent, sum.events_applied, sum.final_mode);
+             sum.commands_sent, sum.commands_from_port, sum.events_applied, sum.final_mode);
   fmt::print("control task: {}{}; kernel {}{}\n", sum.realtime ? "SCHED_FIFO" : "SCHED_OTHER",
              sum.halted_by_overruns ? ", halted by the overrun policy" : "", sum.capability.kernel,
              sum.capability.preempt_rt ? " (PREEMPT_RT)" : " (not PREEMPT_RT)");
@@ -87,6 +140,20 @@ int RunRealtime(const RunOptions& o) {
   PrintTiming("vision", sum.vision);
   PrintTiming("command", sum.script);
   PrintTiming("telemetry", sum.log);
+  if (sum.command_latency.count() > 0) {
+    const Histogram& h = sum.command_latency;
+    fmt::print("command to motors: {} commands, min {:.1f} / mean {:.1f} / p99 {:.1f} / max {:.1f} ms "
+               "(arrival to the duty written)\n",
+               h.count(), h.min_ns() * 1e-6, h.mean_ns() * 1e-6, h.Percentile(0.99) * 1e-6,
+               h.max_ns() * 1e-6);
+  }
+  if (server) {
+    const ServerCounters& c = server->counters();
+    fmt::print("server: {} connections ({} refused), {} requests, {} rejected, {} rate-limited, {} "
+               "auth failures, {} watchdog stops\n",
+               c.connections.load(), c.refused.load(), c.requests.load(), c.rejected.load(),
+               c.rate_limited.load(), c.auth_failures.load(), sum.watchdog_stops);
+  }
 
   // The summary goes to --summary, or beside the log as its companion (X.csv → X.json).
   std::string summary_path = o.summary_path;
@@ -108,6 +175,24 @@ int RunRealtime(const RunOptions& o) {
     j["commands_rejected"] = sum.commands_rejected;
     j["frames_lost"] = sum.frames_lost;
     j["events_applied"] = sum.events_applied;
+    j["commands_from_server"] = sum.commands_from_port;
+    j["commands_discarded_by_halt"] = sum.commands_discarded;
+    j["watchdog_stops"] = sum.watchdog_stops;
+    j["command_latency_us"] = HistogramBriefJson(sum.command_latency);
+    j["command_latency_us"]["count"] = sum.command_latency.count();
+    if (server) {
+      const ServerCounters& c = server->counters();
+      j["server"] = {{"port", server->port()},
+                     {"connections", c.connections.load()},
+                     {"refused", c.refused.load()},
+                     {"requests", c.requests.load()},
+                     {"rejected", c.rejected.load()},
+                     {"rate_limited", c.rate_limited.load()},
+                     {"mailbox_full", c.mailbox_full.load()},
+                     {"too_long", c.too_long.load()},
+                     {"auth_failures", c.auth_failures.load()},
+                     {"timeouts", c.timeouts.load()}};
+    }
     j["halted_by_overruns"] = sum.halted_by_overruns;
     j["realtime"] = sum.realtime;
     j["preempt_rt"] = sum.capability.preempt_rt;

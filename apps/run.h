@@ -16,7 +16,15 @@ struct RunOptions {
   std::string summary_path;
   double duration_s = 0.0;  // 0: until Ctrl-C
   bool quiet = false;
+  std::string listen = "127.0.0.1:7070";  // the command server (DESIGN.md §5)
+  bool no_listen = false;
+  std::string token, token_file;  // required when listen is not loopback
 };
+
+/// The token of --token or --token-file (its first line, trailing whitespace
+/// stripped); throws naming the file when it cannot be read or is empty.
+/// `warning` gets a note when the file is readable by others.
+std::string ReadToken(const std::string& token, const std::string& token_file, std::string* warning);
 
 int RunRealtime(const RunOptions& options);
 

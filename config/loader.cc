@@ -519,8 +519,10 @@ const std::vector<KindDef>& CommandDefs() {
   static const std::vector<KindDef> defs = {
       {"set_velocity",
        static_cast<int>(CommandType::kSetVelocity),
-       {{"v", true}, {"angle", true}, {"w", false}, {"frame", false}}},
-      {"set_angular_velocity", static_cast<int>(CommandType::kSetAngularVelocity), {{"w", true}}},
+       {{"v", true}, {"angle", true}, {"w", false}, {"frame", false}, {"watchdog", false}}},
+      {"set_angular_velocity",
+       static_cast<int>(CommandType::kSetAngularVelocity),
+       {{"w", true}, {"watchdog", false}}},
       {"set_point",
        static_cast<int>(CommandType::kSetPoint),
        {{"x", true}, {"y", true}, {"h", false}, {"tolerance", false}}},
@@ -709,9 +711,11 @@ void ParseCommands(LoadState* st, const YAML::Node& list, int line) {
           c.has_w = true;
         }
         if (item.Has("frame")) c.robot_frame = item.Choice("frame", {"world", "robot"}) == "robot";
+        if (item.Has("watchdog")) c.watchdog = item.Choice("watchdog", {"true", "false"}) == "true";
         break;
       case CommandType::kSetAngularVelocity:
         c.w_radps = item.Number("w", "rad/s");
+        if (item.Has("watchdog")) c.watchdog = item.Choice("watchdog", {"true", "false"}) == "true";
         break;
       case CommandType::kSetPoint:
         c.target.x_m = item.Number("x", "m");

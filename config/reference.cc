@@ -51,7 +51,7 @@ constexpr std::string_view kIntro = R"(# Configuration reference
 
 A **config** (`profiles/*.yaml`) describes one robot and its controller: the
 sections `robot`, `motor`, `encoder`, `limits`, `controller`, `planner`,
-`supervisor`, `ekf`, `runtime` and `field` below. Every key is optional; a
+`supervisor`, `ekf`, `runtime`, `server` and `field` below. Every key is optional; a
 key that is not given keeps its built-in default (the *default* column).
 `profiles/rac.yaml` is the chapter's robot and spells every default out.
 
@@ -83,11 +83,11 @@ given), and `controller.period × runtime.physics_rate` and
 `supervisor.period × runtime.physics_rate` must be whole numbers (within
 1e-6): the lockstep simulator steps the plant on an integer grid.
 
-**Not in effect yet.** Keys whose *in effect* column says "not yet" are
-read and validated but do nothing in this version; setting one to a value
-other than its default gives a warning such as `supervisor.command_timeout = 1
-has no effect yet (the command watchdog arrives with issue 7)` (restating a default, as
-`profiles/rac.yaml` does, is quiet). Likewise the keys of the gain mode
+**Not in effect yet.** A key whose *in effect* column says "not yet" would
+be read and validated but do nothing in this version, and setting it to a
+value other than its default would give a warning `<key> = <value> has no
+effect yet (...)` (restating a default, as `profiles/rac.yaml` does, is
+quiet). Every key is in effect in this version. Likewise the keys of the gain mode
 not chosen (`kx`, `ky`, `kh` under `controller.gains: bandwidth`;
 `bandwidth`, `damping`, `longitudinal_bandwidth`, `schedule_speed_min`
 under `manual`) warn when set to other than their default. One value is

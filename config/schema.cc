@@ -164,7 +164,8 @@ constexpr Availability kEncoder{3, true, ""};
 constexpr Availability kEkf{3, true, ""};
 constexpr Availability kGains{5, true, ""};
 constexpr Availability kRealTime{6, true, ""};
-constexpr Availability kWatchdog{7, false, "the command watchdog"};
+constexpr Availability kServer{7, true, ""};
+constexpr Availability kWatchdog{7, true, ""};
 constexpr Availability kDynamicPlant{4, true, ""};
 constexpr Availability kOdometryPlant{3, true, ""};
 constexpr Availability kCamera{3, true, ""};
@@ -393,7 +394,8 @@ std::vector<KeySpec> BuildSchema() {
                        "abort when not arrived this long after the ghost; 0: never", kNow}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.command_timeout_s),
                       {"supervisor.command_timeout", "s", Closed(0, 1000),
-                       "velocity-command watchdog; 0: off", kWatchdog}));
+                       "a watched velocity command (from a client) not renewed within this "
+                       "stops the robot; 0: off", kWatchdog}));
 
   // ekf: MATH.md §7, §7.1.
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.model),
@@ -472,6 +474,24 @@ std::vector<KeySpec> BuildSchema() {
   k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.overrun_halt_after),
                       {"runtime.overrun_halt_after", "", Closed(1, 1e6),
                        "overruns in a row before halt (overrun_policy: halt)", kRealTime}));
+
+  // server: limits of each command connection (docs/protocol.md).
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.server.max_connections),
+                      {"server.max_connections", "", Closed(1, 10000),
+                       "command connections at once; one more is told so and closed", kServer}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.server.rate_limit_hz),
+                      {"server.rate_limit", "1/s", OpenClosed(0, 1e6),
+                       "sustained requests a second per connection; above it, error replies",
+                       kServer}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.server.rate_burst),
+                      {"server.rate_burst", "", Closed(1, 1e6),
+                       "requests a connection may send at once before the rate limit", kServer}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.server.idle_timeout_s),
+                      {"server.idle_timeout", "s", OpenClosed(0, 1e6),
+                       "a connection that sends nothing for this long is closed", kServer}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.server.line_timeout_s),
+                      {"server.line_timeout", "s", OpenClosed(0, 1e6),
+                       "a line not ended within this of its first byte: error, closed", kServer}));
 
   // field: set_point targets must lie inside it.
   k.push_back(MakeKey(DIFFCTL_FIELD(params.field.x_min_m),

@@ -43,6 +43,9 @@ struct Command {
   double w_radps = 0.0;    // set_angular_velocity; set_velocity when has_w
   bool has_w = false;
   bool robot_frame = false;          // set_velocity: angle relative to the robot's heading
+  // set_velocity, set_angular_velocity from a live client: the robot stops
+  // unless a velocity command renews it within supervisor.command_timeout.
+  bool watchdog = false;
   Waypoint target;                   // set_point
   std::span<const Waypoint> points;  // set_trajectory, follow_path
 };

@@ -42,6 +42,13 @@ void ControlCycle::ApplyCommand(const Command& command, const Pose2& estimate, d
     return;
   }
   ++counters_.commands_accepted;
+  // Only a watched velocity command (from a live client) holds a lease; any
+  // other accepted command ends it.
+  const bool velocity = command.type == CommandType::kSetVelocity ||
+                        command.type == CommandType::kSetAngularVelocity;
+  const double timeout = params_.supervisor.command_timeout_s;
+  lease_active_ = velocity && command.watchdog && timeout > 0.0;
+  if (lease_active_) lease_until_s_ = t_s + timeout;
 }
 
 const CycleRecord& ControlCycle::Step(const CycleInput& in) {
@@ -80,11 +87,23 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   const Pose2 estimate = ok ? filtered : last_estimate_;
 
   // halt first, whatever else is queued; then the commands in order.
-  if (in.halt) planner_.Halt(estimate);
+  if (in.halt) {
+    planner_.Halt(estimate, in.halt_reason);
+    lease_active_ = false;
+  }
   for (const Command& command : in.commands) ApplyCommand(command, estimate, in.t_s);
+  // The watchdog: a watched velocity command not renewed in time stops the robot.
+  if (lease_active_ && in.t_s > lease_until_s_) {
+    lease_active_ = false;
+    const MotionMode m = planner_.mode();
+    if (m == MotionMode::kVelocity || m == MotionMode::kAngularVelocity) {
+      planner_.Halt(estimate, HaltReason::kWatchdog);
+      ++counters_.watchdog_stops;
+    }
+  }
   if (in.supervisor != nullptr && in.supervisor->command_id == planner_.target().command_id) {
     if (in.supervisor->abort) {
-      planner_.Halt(estimate, /*aborted=*/true);
+      planner_.Halt(estimate, HaltReason::kAborted);
     } else if (in.supervisor->retry) {
       planner_.Retry(in.supervisor->index, estimate, in.t_s);
     } else if (in.supervisor->arrived) {
@@ -99,6 +118,7 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
     ++counters_.nonfinite_warnings;
     r.fault = true;
     r.mode = planner_.mode();
+    r.halt_reason = planner_.halt_reason();
     ekf_.Reset(last_estimate_,
                std::isfinite(in.encoders.t_s) ? in.encoders.t_s : ekf_.last_time_s());
     if (std::isfinite(in.encoders.t_s)) reader_.Reset(in.encoders);
@@ -175,10 +195,12 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
     r.desired = {};
     r.torque_Nm = {};
     r.duty_pct = {};
-    planner_.Halt(estimate);
+    planner_.Halt(estimate, HaltReason::kFault);
+    lease_active_ = false;
     ResetMrac(mrac_params_, &mrac_, motion.twist.v, motion.twist.w);
   }
   r.mode = planner_.mode();
+  r.halt_reason = planner_.halt_reason();
   return r;
 }
 

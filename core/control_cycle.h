@@ -35,6 +35,7 @@ struct CycleInput {
   std::span<const PoseFix> fixes;     // camera poses delivered since the last cycle
   std::span<const Command> commands;  // received since the last cycle, oldest first
   bool halt = false;                  // the halt flag: honoured first, whatever is queued
+  HaltReason halt_reason = HaltReason::kCommand;   // why, when halt
   const SupervisorDecision* supervisor = nullptr;  // decision of the last supervisor step
   // Simulation only (plant.perfect_state): the pose the controller uses
   // instead of the EKF's estimate; the EKF still runs (ekf() has its estimate).
@@ -62,6 +63,7 @@ struct CycleRecord {
   bool duty_saturated = false;  // the duty clamp was active
   bool adapted = false;         // θ̂ was updated this cycle
   MotionMode mode = MotionMode::kIdle;
+  HaltReason halt_reason = HaltReason::kNone;  // when mode is halted
   bool clamped = false;
   bool wheel_saturated = false;
   bool fault = false;  // a non-finite value made this cycle output zero
@@ -75,6 +77,7 @@ struct CycleCounters {
   std::int64_t saturated_cycles = 0;       // a velocity clamp or wheel-speed saturation
   std::int64_t duty_saturated_cycles = 0;  // the duty clamp
   std::int64_t adapted_cycles = 0;
+  std::int64_t watchdog_stops = 0;  // velocity commands not renewed in time
 };
 
 class ControlCycle {
@@ -126,6 +129,9 @@ class ControlCycle {
   Message last_rejection_;
   Pose2 last_estimate_;
   Twist2 prev_accel_;
+  // The command watchdog: a watched velocity command holds until lease_until_.
+  bool lease_active_ = false;
+  double lease_until_s_ = 0.0;
 };
 
 }  // namespace diffctl

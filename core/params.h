@@ -146,6 +146,15 @@ struct RuntimeParams {
   int overrun_halt_after = 5;
 };
 
+/// The command server (issue 7): limits of each client connection.
+struct ServerParams {
+  int max_connections = 32;
+  double rate_limit_hz = 200.0;  // sustained requests a second per connection
+  double rate_burst = 100.0;     // requests a connection may send at once
+  double idle_timeout_s = 300.0; // no byte for this long: the connection is closed
+  double line_timeout_s = 10.0;  // a started line not ended within this: error, closed
+};
+
 /// The playing field: set_point targets must lie inside it.
 struct FieldParams {
   double x_min_m = -2.5;
@@ -165,6 +174,7 @@ struct Params {
   SupervisorParams supervisor;
   EkfParams ekf;
   RuntimeParams runtime;
+  ServerParams server;
   FieldParams field;
 };
 

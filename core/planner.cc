@@ -20,6 +20,24 @@ constexpr double kLeashSlew_s = 0.5;
 
 }  // namespace
 
+const char* HaltReasonName(HaltReason reason) {
+  switch (reason) {
+    case HaltReason::kNone:
+      return "none";
+    case HaltReason::kCommand:
+      return "halt command";
+    case HaltReason::kAborted:
+      return "aborted by the supervisor";
+    case HaltReason::kWatchdog:
+      return "command watchdog: no velocity command within supervisor.command_timeout";
+    case HaltReason::kOverruns:
+      return "control-task overruns (runtime.overrun_policy: halt)";
+    case HaltReason::kFault:
+      return "fault: a non-finite value in the control cycle";
+  }
+  return "?";
+}
+
 const char* MotionModeName(MotionMode mode) {
   switch (mode) {
     case MotionMode::kIdle:
@@ -76,7 +94,7 @@ void Planner::Clear() {
   knots_total_ = 0;
   ++points_version_;
   leash_rate_ = 1.0;
-  aborted_ = false;
+  halt_reason_ = HaltReason::kNone;
 }
 
 void Planner::PushSegment(const Segment& s) {
@@ -210,9 +228,9 @@ bool Planner::Accept(const Command& cmd, const Pose2& estimate, double t_s) {
   return false;
 }
 
-void Planner::Halt(const Pose2& estimate, bool aborted) {
+void Planner::Halt(const Pose2& estimate, HaltReason reason) {
   Clear();
-  aborted_ = aborted;
+  halt_reason_ = reason == HaltReason::kNone ? HaltReason::kCommand : reason;
   mode_ = MotionMode::kHalted;
   segment_ = Segment{};
   segment_.anchor = estimate;

@@ -34,6 +34,17 @@ enum class MotionMode : std::uint8_t {
 };
 const char* MotionModeName(MotionMode mode);
 
+/// Why the robot is halted (MotionMode::kHalted), as `status` shows it.
+enum class HaltReason : std::uint8_t {
+  kNone,      // not halted
+  kCommand,   // a halt command
+  kAborted,   // the supervisor aborted a target (not arrived in time, stalled)
+  kWatchdog,  // a watched velocity command was not renewed within supervisor.command_timeout
+  kOverruns,  // the control task's overrun policy (runtime.overrun_policy: halt)
+  kFault,     // a non-finite value in the cycle
+};
+const char* HaltReasonName(HaltReason reason);
+
 /// What kind of motion the reference is (for metrics and display).
 enum class ReferenceKind : std::uint8_t { kNone, kHold, kTurn, kLine, kArc, kPath, kPoints };
 
@@ -83,8 +94,8 @@ class Planner {
   bool Accept(const Command& command, const Pose2& estimate, double t_s);
 
   /// Halts: the law is bypassed, (v_c, ω_c) = 0, the ghost is frozen at the
-  /// estimate. `aborted` only changes the reported reason.
-  void Halt(const Pose2& estimate, bool aborted = false);
+  /// estimate. `reason` is what halt_reason() reports.
+  void Halt(const Pose2& estimate, HaltReason reason = HaltReason::kCommand);
 
   /// Advances the ghost to time t_s (one control period after the previous
   /// call) and returns this cycle's reference.
@@ -106,7 +117,9 @@ class Planner {
   void Retry(int index, const Pose2& estimate, double t_s);
 
   MotionMode mode() const { return mode_; }
-  bool aborted() const { return aborted_; }
+  bool aborted() const { return halt_reason_ == HaltReason::kAborted; }
+  /// Why the robot is halted (kNone unless mode() is kHalted).
+  HaltReason halt_reason() const { return halt_reason_; }
   const TargetStatus& target() const { return target_; }
   const Reference& reference() const { return reference_; }
   const VirtualPointCounters& counters() const { return counters_; }
@@ -182,7 +195,7 @@ class Planner {
   // The command.
   MotionMode mode_ = MotionMode::kIdle;
   std::uint64_t command_id_ = 0;
-  bool aborted_ = false;
+  HaltReason halt_reason_ = HaltReason::kNone;
   Command command_;
   std::unique_ptr<Waypoint[]> targets_;  // capacity max_trajectory_points
   int num_targets_ = 0;

@@ -109,6 +109,13 @@ runtime:
   overrun_policy: warn                    # [-] what a control-period overrun does
   overrun_halt_after: 5                   # [-] overruns in a row before halt (overrun_policy: halt)
 
+server:
+  max_connections: 32                     # [-] command connections at once; one more is told so and closed
+  rate_limit: 200                         # [1/s] sustained requests a second per connection
+  rate_burst: 100                         # [-] requests a connection may send at once before the rate limit
+  idle_timeout: 300                       # [s] a connection that sends nothing for this long is closed
+  line_timeout: 10                        # [s] a line not ended within this of its first byte: error, closed
+
 field:
   x_min: -2.5                             # [m] lower x edge of the field
   x_max: 2.5                              # [m] upper x edge of the field

@@ -86,8 +86,7 @@ bool PeriodicSchedule::OnDone(std::int64_t now_ns) {
     // missed. Go on at the first grid point still ahead, on the same grid.
     ++stats_.overruns;
     ++consecutive_;
-    stats_.max_consecutive_overruns =
-        std::max<std::int64_t>(stats_.max_consecutive_overruns, consecutive_);
+    if (consecutive_ > stats_.max_consecutive_overruns) stats_.max_consecutive_overruns = consecutive_;
     const std::int64_t k_ahead = (now_ns - start_) / period_ + 1;
     stats_.skipped += k_ahead - (k_ + 1);
     k_ = k_ahead;

@@ -19,10 +19,18 @@ namespace {
 constexpr std::int64_t kNs = 1'000'000'000;
 constexpr int kMaxFixesPerCycle = 64;
 constexpr int kMaxCommandsPerCycle = 16;
+constexpr std::size_t kPortSlots = 32;  // commands a server may have queued at once
 
 struct LogRow {
   CycleRecord record;
   Pose2 truth;
+};
+
+// A server's command with its place in the server's sequence.
+struct PortCommand {
+  Command command;  // points: a view into the slot seq % kPortSlots
+  std::int64_t seq = 0;
+  std::int64_t arrival_ns = 0;
 };
 
 // Everything the tasks share, allocated once before they start.
@@ -36,9 +44,69 @@ struct Shared {
   std::atomic<bool> halted_by_overruns{false};
   std::atomic<std::int64_t> log_dropped{0};
   std::atomic<std::int64_t> commands_sent{0};
+  // The port (server → control): commands, their point slots, the halt.
+  SpscRing<PortCommand, kPortSlots> port_commands;
+  std::array<std::array<Waypoint, NodePort::kMaxPoints>, kPortSlots> port_points{};
+  std::atomic<std::int64_t> port_released{0};  // commands (by seq) the control task is done with
+  std::atomic<std::int64_t> halt_seq{-1};      // a halt after this many server commands; −1: none
+  std::atomic<std::int64_t> halt_arrival_ns{0};
+  TripleBuffer<LiveStatus> live;               // control → server
+  Histogram command_latency{0, 10'000, 20'000};
+  std::array<const TaskStats*, kNodeTasks.size()> stats{};
+};
+
+class Port final : public NodePort {
+ public:
+  explicit Port(Shared* shared) : shared_(shared) {}
+  bool Submit(const Command& command, std::span<const Waypoint> points,
+              std::int64_t arrival_ns) override {
+    if (points.size() > static_cast<std::size_t>(kMaxPoints)) return false;
+    if (pushed_ - shared_->port_released.load(std::memory_order_acquire) >=
+        static_cast<std::int64_t>(kPortSlots)) {
+      return false;  // every slot is still in use
+    }
+    auto& slot = shared_->port_points[static_cast<std::size_t>(pushed_) % kPortSlots];
+    std::copy(points.begin(), points.end(), slot.begin());
+    PortCommand pc{command, pushed_, arrival_ns};
+    pc.command.points = {slot.data(), points.size()};
+    if (!shared_->port_commands.TryPush(pc)) return false;
+    ++pushed_;
+    return true;
+  }
+  void Halt(std::int64_t arrival_ns) override {
+    shared_->halt_arrival_ns.store(arrival_ns, std::memory_order_relaxed);
+    shared_->halt_seq.store(pushed_, std::memory_order_release);
+  }
+  const LiveStatus& ReadStatus() override { return shared_->live.Read(); }
+  const TaskStats& Stats(NodeTask task) const override {
+    return *shared_->stats[static_cast<std::size_t>(task)];
+  }
+  const Histogram& CommandLatency() const override { return shared_->command_latency; }
+
+ private:
+  Shared* shared_;
+  std::int64_t pushed_ = 0;  // the server thread's
 };
 
 }  // namespace
+
+const char* NodeTaskName(NodeTask task) {
+  switch (task) {
+    case NodeTask::kControl:
+      return "control";
+    case NodeTask::kSupervisor:
+      return "supervisor";
+    case NodeTask::kPhysics:
+      return "physics";
+    case NodeTask::kVision:
+      return "vision";
+    case NodeTask::kCommand:
+      return "command";
+    case NodeTask::kTelemetry:
+      return "telemetry";
+  }
+  return "?";
+}
 
 NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSink* log,
                             const std::atomic<bool>& stop,
@@ -105,8 +173,10 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
   // Control: DESIGN.md §1 steps 1–9 on fixed buffers.
   std::array<PoseFix, kMaxFixesPerCycle> fixes{};
   std::array<Command, kMaxCommandsPerCycle> commands{};
+  std::array<std::int64_t, kMaxCommandsPerCycle> arrivals{};  // 0: a script's command
   SupervisorDecision decision;
   std::int64_t cycles = 0;
+  std::int64_t port_consumed = 0, discard_below = 0, from_port = 0, discarded = 0;
   auto control_body = [&] {
     const double t = since_start(clock.NowNs());
     CycleInput in;
@@ -114,16 +184,44 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
     in.encoders = robot.Read();
     std::size_t nf = 0;
     while (nf < fixes.size() && robot.Poll(t, &fixes[nf])) ++nf;
+    // The server's halt first: every command it queued before the halt is
+    // dropped, those after it are applied after it.
+    const std::int64_t halt_seq = shared->halt_seq.exchange(-1, std::memory_order_acq_rel);
+    const bool port_halt = halt_seq >= 0;
+    if (port_halt) discard_below = std::max(discard_below, halt_seq);
     std::size_t nc = 0;
-    while (nc < commands.size() && shared->commands.TryPop(&commands[nc])) ++nc;
+    while (nc < commands.size() && shared->commands.TryPop(&commands[nc])) arrivals[nc++] = 0;
+    PortCommand pc;
+    while (nc < commands.size() && shared->port_commands.TryPop(&pc)) {
+      ++port_consumed;
+      if (pc.seq < discard_below) {
+        ++discarded;
+        continue;
+      }
+      ++from_port;
+      arrivals[nc] = pc.arrival_ns;
+      commands[nc++] = pc.command;
+    }
     bool have_decision = false;
     while (shared->decisions.TryPop(&decision)) have_decision = true;
     in.fixes = {fixes.data(), nf};
     in.commands = {commands.data(), nc};
     in.supervisor = have_decision ? &decision : nullptr;
-    in.halt = shared->halt_requested.exchange(false, std::memory_order_acq_rel);
+    const bool overrun_halt = shared->halt_requested.exchange(false, std::memory_order_acq_rel);
+    in.halt = port_halt || overrun_halt;
+    in.halt_reason = overrun_halt ? HaltReason::kOverruns : HaltReason::kCommand;
     const CycleRecord& r = cycle.Step(in);
     robot.Write(r.duty_pct);
+    // The planner has copied the points: the slots are free again.
+    shared->port_released.store(port_consumed, std::memory_order_release);
+    const std::int64_t written_ns = clock.NowNs();
+    for (std::size_t k = 0; k < nc; ++k) {
+      if (arrivals[k] > 0) shared->command_latency.Add(written_ns - arrivals[k]);
+    }
+    if (port_halt) {
+      shared->command_latency.Add(written_ns -
+                                  shared->halt_arrival_ns.load(std::memory_order_relaxed));
+    }
     shared->snapshot.Write(cycle.supervisor_input());
     const PlantSnapshot& world = robot.Latest();
     if (!shared->log.TryPush({r, world.pose})) {
@@ -137,7 +235,29 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
     st.mode = r.mode;
     st.theta = r.theta;
     st.cycles = cycles;
+    st.halt_reason = r.halt_reason;
     shared->status.Publish();
+    LiveStatus& live = shared->live.back();
+    live.t_s = t;
+    live.estimate = r.estimate;
+    live.covariance = r.covariance;
+    live.truth = world.pose;
+    live.has_truth = true;
+    live.mode = r.mode;
+    live.halt_reason = r.halt_reason;
+    live.target = cycle.planner().target();
+    live.reference = r.reference.twist;
+    live.desired = r.desired;
+    live.measured = r.measured;
+    live.duty_pct = r.duty_pct;
+    live.theta = r.theta;
+    live.cycles = cycles;
+    live.commands_accepted = cycle.counters().commands_accepted;
+    live.commands_rejected = cycle.counters().commands_rejected;
+    live.commands_discarded = discarded;
+    live.watchdog_stops = cycle.counters().watchdog_stops;
+    live.last_rejection = cycle.last_rejection();
+    shared->live.Publish();
     if (hooks != nullptr && hooks->after_cycle) hooks->after_cycle(cycles);
   };
   auto on_overruns = [&] {
@@ -183,6 +303,10 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
   supervisor_task.Start(t0);
   script.Start(t0);
   log_task.Start(t0);
+  shared->stats = {&control.stats(),      &supervisor_task.stats(), &robot.physics_stats(),
+                   &robot.vision_stats(), &script.stats(),          &log_task.stats()};
+  Port port(shared.get());
+  if (hooks != nullptr && hooks->on_started) hooks->on_started(port);
 
   // The calling thread: waits, reports, stops.
   const auto wall_start = std::chrono::steady_clock::now();
@@ -198,6 +322,7 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
       next_status += kNs;
     }
   }
+  if (hooks != nullptr && hooks->on_stopping) hooks->on_stopping();
   script.Stop();
   control.Stop();
   supervisor_task.Stop();
@@ -213,6 +338,10 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
   summary.commands_accepted = cycle.counters().commands_accepted;
   summary.commands_rejected = cycle.counters().commands_rejected;
   summary.frames_lost = robot.frames_lost();
+  summary.commands_from_port = from_port;
+  summary.commands_discarded = discarded;
+  summary.watchdog_stops = cycle.counters().watchdog_stops;
+  summary.command_latency = shared->command_latency;
   summary.events_applied = static_cast<std::int64_t>(robot.events_applied());
   summary.halted_by_overruns = shared->halted_by_overruns.load();
   summary.control = control.stats();

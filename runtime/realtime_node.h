@@ -19,6 +19,7 @@
 #include "config/scenario.h"
 #include "core/control_cycle.h"
 #include "runtime/lockstep.h"
+#include "runtime/node_port.h"
 #include "runtime/periodic_task.h"
 #include "runtime/timing_stats.h"
 
@@ -30,6 +31,7 @@ struct NodeStatus {
   Pose2 estimate, truth;
   MotionMode mode = MotionMode::kIdle;
   MracTheta theta{};
+  HaltReason halt_reason = HaltReason::kNone;
   std::int64_t cycles = 0, overruns = 0;
 };
 
@@ -40,6 +42,10 @@ struct NodeSummary {
   std::int64_t commands_sent = 0, commands_accepted = 0, commands_rejected = 0;
   std::int64_t frames_lost = 0;
   std::int64_t events_applied = 0;
+  std::int64_t commands_from_port = 0;      // queued by a command server
+  std::int64_t commands_discarded = 0;      // queued before a halt, dropped
+  std::int64_t watchdog_stops = 0;
+  Histogram command_latency{0, 10'000, 20'000};  // arrival → duty written, 0..200 ms at 10 µs
   bool halted_by_overruns = false;
   TaskStats control, supervisor, physics, vision, script, log;
   std::vector<std::string> messages;  // privilege and memory-lock notes, once each
@@ -49,10 +55,15 @@ struct NodeSummary {
   Pose2 final_estimate, final_truth;
 };
 
-/// For tests: code run inside the tasks.
+/// Code the caller runs with the node.
 struct NodeHooks {
-  /// Runs on the control task after cycle n (1, 2, ...), inside its
-  /// measured execution time: a test makes the task overrun with it.
+  /// On the calling thread once every task runs: the port a command server
+  /// uses (valid until on_stopping returns).
+  std::function<void(NodePort& port)> on_started;
+  /// On the calling thread before the tasks stop: stop using the port.
+  std::function<void()> on_stopping;
+  /// For tests: runs on the control task after cycle n (1, 2, ...), inside
+  /// its measured execution time (a test makes the task overrun with it).
   std::function<void(std::int64_t n)> after_cycle;
 };
 

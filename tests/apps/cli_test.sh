@@ -58,13 +58,13 @@ check "tune --set without a scenario is refused" "[ $? -ne 0 ] && grep -q -- '--
 check "tune --search needs a scenario" "[ $? -ne 0 ] && grep -q -- '--search needs --scenario' '$tmp/err'"
 "$bin" tune --scenario scenarios/bench/step_offset.yaml --search --set planner.speed=0.3 > "$tmp/search" 2>&1
 check "tune --search prints a snippet" "[ $? -eq 0 ] && grep -q '<- best' '$tmp/search' && grep -q '^  bandwidth: ' '$tmp/search' && grep -q '^  damping: ' '$tmp/search'"
-"$bin" run --duration 3 --log "$tmp/run.csv" --summary "$tmp/run.json" -q > "$tmp/runout" 2> "$tmp/runerr"
+"$bin" run --duration 3 --listen 127.0.0.1:0 --log "$tmp/run.csv" --summary "$tmp/run.json" -q > "$tmp/runout" 2> "$tmp/runerr"
 check "run --duration 3 exits 0" "[ $? -eq 0 ]"
 check "run prints the timing table" "grep -q 'control ' '$tmp/runout' && grep -q 'wake min' '$tmp/runout'"
 check "run's log has a row per control period (52 ms: about 57 in 3 s)" "[ \$((\$(wc -l < '$tmp/run.csv') - 1)) -ge 50 ] && [ \$((\$(wc -l < '$tmp/run.csv') - 1)) -le 60 ]"
 check "run's log rows are one period apart, but for counted overruns" "awk -F, 'NR > 2 && \$1 - prev > 0.078 {gaps++} NR > 1 {prev = \$1} END {print gaps + 0}' '$tmp/run.csv' | { read g; o=\$(grep -A2 '\"control\"' '$tmp/run.json' | grep -o '\"overruns\": [0-9]*' | grep -o '[0-9]*\$'); [ \"\$g\" -le \"\${o:-0}\" ]; }"
 check "run's summary has per-task timing" "grep -q '\"wake_latency\"' '$tmp/run.json' && grep -q '\"telemetry\"' '$tmp/run.json'"
-"$bin" run --duration 0.5 --log "$tmp/companion.csv" -q > /dev/null 2>&1
+"$bin" run --duration 0.5 --no-listen --log "$tmp/companion.csv" -q > /dev/null 2>&1
 check "run writes the log's companion JSON" "[ -s '$tmp/companion.json' ] && grep -q '\"timing\"' '$tmp/companion.json'"
 "$bin" rt-bench --rate 500 --seconds 0.5 > "$tmp/rt.json" 2> /dev/null
 check "rt-bench prints JSON stats" "[ $? -eq 0 ] && grep -q '\"p99_us\"' '$tmp/rt.json' && grep -q '\"activations\"' '$tmp/rt.json'"
@@ -75,6 +75,40 @@ done
 check "rt-bench --policy other runs SCHED_OTHER" "grep -q '\"policy\": \"other\"' '$tmp/rt_other.json'"
 "$bin" rt-bench --policy round-robin > /dev/null 2>&1
 check "rt-bench rejects an unknown --policy" "[ $? -ne 0 ]"
+# diffctl send against a running diffctl run on an ephemeral loopback port.
+"$bin" run --duration 8 --listen 127.0.0.1:0 --summary "$tmp/srv.json" > "$tmp/srvout" 2> "$tmp/srverr" &
+srv=$!
+port=""
+for _ in $(seq 100); do
+  port=$(grep -o 'commands on 127.0.0.1:[0-9]*' "$tmp/srverr" | grep -o '[0-9]*$' || true)
+  [ -n "$port" ] && "$bin" send --to "127.0.0.1:$port" status > /dev/null 2>&1 && break
+  sleep 0.05
+done
+check "run says where it listens" "[ -n '$port' ]"
+"$bin" send --to "127.0.0.1:$port" status > "$tmp/st" 2>&1
+check "send status prints the pose and mode" "[ $? -eq 0 ] && grep -q '^estimate' '$tmp/st' && grep -q 'mode idle' '$tmp/st'"
+"$bin" send --to "127.0.0.1:$port" --raw status > "$tmp/st" 2>&1
+check "send --raw status prints the reply JSON" "grep -q '\"ok\":true' '$tmp/st' && grep -q '\"timing\"' '$tmp/st'"
+"$bin" send --to "127.0.0.1:$port" set-point 0.2 0.1 > "$tmp/sp" 2>&1
+check "send set-point: ok, exit 0" "[ $? -eq 0 ] && grep -qx 'ok' '$tmp/sp'"
+"$bin" send --to "127.0.0.1:$port" set-point 50 0 > "$tmp/sp" 2>&1
+check "send: an error reply exits 1 with the server's reason" "[ $? -eq 1 ] && grep -q 'outside the field' '$tmp/sp'"
+"$bin" send --to "127.0.0.1:$port" set-velocity 0.1 -1.5 > "$tmp/sv" 2>&1
+check "send set-velocity with a negative angle" "[ $? -eq 0 ]"
+"$bin" send --to "127.0.0.1:$port" --json '{"cmd":"halt","id":42}' --raw > "$tmp/h" 2>&1
+check "send --json sends a raw line, the id comes back" "grep -q '\"id\":42' '$tmp/h'"
+"$bin" send --to "127.0.0.1:$port" set-point 1 abc > "$tmp/bad" 2>&1
+check "send: a bad number exits 1 before sending" "[ $? -eq 1 ] && grep -q \"Y must be a finite number, got 'abc'\" '$tmp/bad'"
+"$bin" send --to "127.0.0.1:$port" fly 1 > "$tmp/bad" 2>&1
+check "send: an unknown command lists the known ones" "[ $? -eq 1 ] && grep -q 'known: set-velocity' '$tmp/bad'"
+kill -INT "$srv"; wait "$srv"
+check "run stops on SIGINT with exit 0" "[ $? -eq 0 ]"
+# set-point and set-velocity queued; a set-velocity still queued when the halt came is dropped.
+check "run's summary counts the clients' commands" "awk '/\"commands_from_server\"|\"commands_discarded_by_halt\"/ {gsub(/,/, \"\"); n += \$2} END {exit n != 2}' '$tmp/srv.json'"
+"$bin" send --to 127.0.0.1:1 status > "$tmp/bad" 2>&1
+check "send: no server exits 2 and says so" "[ $? -eq 2 ] && grep -q 'cannot connect to 127.0.0.1:1' '$tmp/bad'"
+"$bin" run --duration 1 --listen 0.0.0.0:0 -q > "$tmp/out" 2>&1
+check "run off loopback without a token is refused" "[ $? -ne 0 ] && grep -q 'needs --token' '$tmp/out'"
 "$bin" sim /nonexistent.yaml > "$tmp/out" 2>&1
 check "missing file exits non-zero" "[ $? -ne 0 ]"
 

@@ -45,7 +45,8 @@ TEST(ConfigDoc, HasARowForEveryKey) {
   EXPECT_THAT(doc, testing::HasSubstr("| `damping` | `auto` | — | auto, or 0 < damping <= 10 | "
                                       "since issue 5 |"));
   EXPECT_THAT(doc, testing::HasSubstr("| `command_timeout` | `0.5` | s | 0 <= command_timeout <= "
-                                      "1000 | not yet: with issue 7 (the command watchdog) |"));
+                                      "1000 | since issue 7 |"));
+  EXPECT_THAT(doc, testing::HasSubstr("### server\n"));
   EXPECT_THAT(doc, testing::HasSubstr("### commands"));
   EXPECT_THAT(doc, testing::HasSubstr("### events"));
 }

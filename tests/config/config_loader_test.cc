@@ -335,9 +335,8 @@ TEST(ConfigLoader, WarningsForKeysNotInEffect) {
       "controller: {kv: 3}\nsupervisor: {command_timeout: 1}\nruntime: {priorities: {vision: "
       "30}}\n",
       "a.yaml", &warnings);
-  // runtime.* are in effect since issue 6: only the watchdog warns.
-  EXPECT_THAT(warnings, ElementsAre("supervisor.command_timeout = 1 has no effect yet (the command "
-                                    "watchdog arrives with issue 7)"));
+  // Every key is in effect since issue 7 (the watchdog was the last).
+  EXPECT_TRUE(warnings.empty());
   // A key that is in effect gives no warning; nor does a key left at its default.
   warnings.clear();
   LoadConfigText("controller: {kv: 3, bandwidth: 8}\n", "a.yaml", &warnings);

@@ -288,8 +288,7 @@ TEST(ScenarioLoader, WarningsForKeysNotInEffect) {
   const Scenario s =
       Load("supervisor: {command_timeout: 2}\nplant: {mass_scale: 1}\nvision: {rate_hz: 60}\n");
   // vision.rate_hz is in effect (issue 3): no warning.
-  EXPECT_THAT(s.warnings, ElementsAre("supervisor.command_timeout = 2 has no effect yet (the "
-                                      "command watchdog arrives with issue 7)"));
+  EXPECT_TRUE(s.warnings.empty());  // the watchdog is in effect since issue 7
 }
 
 TEST(ScenarioLoader, WarningsIncludeTheConfigFile) {
@@ -415,7 +414,8 @@ TEST(ScenarioCommands, UnknownField) {
   EXPECT_THAT(
       ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_velocity, v: 1, angle: 0, id: 3}\n"),
       HasSubstr(
-          "commands[0].id: unknown field of set_velocity (allowed: t, cmd, v, angle, w, frame)"));
+          "commands[0].id: unknown field of set_velocity (allowed: t, cmd, v, angle, w, frame, "
+          "watchdog)"));
 }
 
 TEST(ScenarioCommands, MissingRequiredField) {

@@ -59,15 +59,15 @@ TEST(Schema, PathsAreUniqueAndDocumented) {
 TEST(Schema, SectionsFollowDesign) {
   const std::vector<std::string_view> config = {"robot",      "motor",   "encoder",    "limits",
                                                 "controller", "planner", "supervisor", "ekf",
-                                                "runtime",    "field"};
+                                                "runtime",    "server",  "field"};
   EXPECT_EQ(SectionNames(KeyScope::kConfig), config);
   EXPECT_EQ(SectionNames(KeyScope::kScenario), (std::vector<std::string_view>{"plant", "vision"}));
 }
 
 // The keys in effect in this version (issue 2), as listed in the brief.
 TEST(Schema, KeysNotInEffectAreThoseOfLaterIssues) {
-  // Issues 2–6 put every key in effect but the command watchdog (issue 7).
-  std::set<std::string> expected = {"supervisor.command_timeout"};
+  // Issue 7 put the last one, the command watchdog, in effect.
+  std::set<std::string> expected = {};
   std::set<std::string> actual;
   for (const KeySpec& key : Schema()) {
     const std::string path(key.path);

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <memory>
+#include <optional>
 #include <cmath>
 #include <chrono>
 #include <string>
@@ -14,6 +16,7 @@
 #include <vector>
 
 #include "config/scenario.h"
+#include "tests/core/alloc_guard.h"
 
 namespace diffctl {
 namespace {
@@ -132,6 +135,118 @@ TEST(RealtimeNodeTest, KinematicPlantIsNotedAsLockstepOnly) {
   bool noted = false;
   for (const std::string& m : sum.messages) noted |= m.find("plant.model: kinematic") != std::string::npos;
   EXPECT_TRUE(noted);
+}
+
+// The port's halt: whatever the interleaving with the control task, a halt
+// after a command wins over it, and a command after a halt wins over the
+// halt (commands queued before a halt are dropped, never applied after it).
+TEST(RealtimeNodeTest, PortHaltOrdersWithCommands) {
+  const Scenario s = LoadScenarioText("config: profiles/rac.yaml\n", "port.yaml", kRoot);
+  Command v;
+  v.type = CommandType::kSetVelocity;
+  v.v_mps = 0.1;
+  Command point;
+  point.type = CommandType::kSetPoint;
+  point.target = {0.3, 0.0, 0.0, false, 0.0};
+  for (int order = 0; order < 3; ++order) {
+    std::atomic<bool> stop{false};
+    NodeHooks hooks;
+    bool submitted = true;
+    hooks.on_started = [&](NodePort& port) {
+      if (order == 0) {  // velocity, then halt: halted
+        submitted &= port.Submit(v, {}, 1);
+        port.Halt(1);
+      } else if (order == 1) {  // halt, then a point: going to the point
+        port.Halt(1);
+        submitted &= port.Submit(point, {}, 1);
+      } else {  // velocity, halt, point: going to the point, the velocity never applied after the halt
+        submitted &= port.Submit(v, {}, 1);
+        port.Halt(1);
+        submitted &= port.Submit(point, {}, 1);
+      }
+    };
+    const NodeSummary sum = RunRealtimeNode(s, 0.5, nullptr, stop, {}, &hooks);
+    EXPECT_TRUE(submitted);
+    EXPECT_EQ(sum.final_mode, order == 0 ? "halted" : "point") << "order " << order;
+    EXPECT_GE(sum.command_latency.count(), order == 2 ? 2 : 1);
+  }
+}
+
+// Point lists are copied into the port's slots: the caller's storage may go
+// at once; more points than a slot holds are refused.
+TEST(RealtimeNodeTest, PortCopiesPointsAndRefusesTooMany) {
+  const Scenario s = LoadScenarioText("config: profiles/rac.yaml\n", "port.yaml", kRoot);
+  std::atomic<bool> stop{false};
+  NodeHooks hooks;
+  bool accepted = false, refused = false;
+  hooks.on_started = [&](NodePort& port) {
+    {
+      std::vector<Waypoint> points = {{0.2, 0.0, 0.0, false, 0.0}, {0.2, 0.2, 0.0, false, 0.0}};
+      Command c;
+      c.type = CommandType::kSetTrajectory;
+      accepted = port.Submit(c, points, 1);
+      points.assign(points.size(), Waypoint{9.0, 9.0, 0.0, false, 0.0});  // overwritten at once
+    }
+    const std::vector<Waypoint> many(NodePort::kMaxPoints + 1);
+    Command c;
+    c.type = CommandType::kSetTrajectory;
+    refused = !port.Submit(c, many, 1);
+  };
+  const NodeSummary sum = RunRealtimeNode(s, 0.4, nullptr, stop, {}, &hooks);
+  EXPECT_TRUE(accepted);
+  EXPECT_TRUE(refused);
+  EXPECT_EQ(sum.commands_accepted, 1);
+  EXPECT_EQ(sum.commands_rejected, 0);  // (9, 9) is off the field: it would have been rejected
+  EXPECT_EQ(sum.final_mode, "trajectory");
+}
+
+// The control task never allocates: counted on its own thread from cycle 5
+// to cycle 40 while a client thread feeds it commands through the port
+// (velocity, a follow_path with points, a set_point, halts) and the log task
+// takes its rows.
+TEST(RealtimeNodeTest, ControlTaskNeverAllocates) {
+  const Scenario s = LoadScenarioText("config: profiles/rac.yaml\n", "alloc.yaml", kRoot);
+  std::unique_ptr<test::AllocationGuard> guard;  // made and read on the control thread
+  std::atomic<int> allocations{-1};
+  std::atomic<bool> stop{false}, client_done{false};
+  std::thread client;
+  NodeHooks hooks;
+  hooks.after_cycle = [&](std::int64_t n) {
+    if (n == 5) guard = std::make_unique<test::AllocationGuard>();  // (this one allocation is before the guard counts)
+    if (n == 40 && guard) allocations.store(guard->count_this_thread());
+  };
+  hooks.on_started = [&](NodePort& port) {
+    client = std::thread([&port, &client_done] {
+      std::vector<Waypoint> path;
+      for (int i = 0; i < 50; ++i) path.push_back({0.01 * i, 0.002 * i, 0.0, false, 0.0});
+      for (int k = 0; k < 30; ++k) {
+        Command c;
+        if (k % 3 == 0) {
+          c.type = CommandType::kSetVelocity;
+          c.v_mps = 0.1;
+        } else if (k % 3 == 1) {
+          c.type = CommandType::kFollowPath;
+          c.v_mps = 0.2;
+        } else {
+          c.type = CommandType::kSetPoint;
+          c.target = {0.3, 0.1, 0.0, false, 0.0};
+        }
+        port.Submit(c, c.type == CommandType::kFollowPath ? std::span<const Waypoint>(path)
+                                                           : std::span<const Waypoint>(),
+                    1);
+        if (k % 10 == 9) port.Halt(1);
+        std::this_thread::sleep_for(std::chrono::milliseconds(40));
+      }
+      client_done.store(true);
+    });
+  };
+  CountingSink sink;
+  const NodeSummary sum = RunRealtimeNode(s, 2.6, &sink, stop, {}, &hooks);
+  client.join();
+  EXPECT_TRUE(client_done.load());
+  EXPECT_GE(sum.cycles, 41);
+  EXPECT_GE(sum.commands_from_port + sum.commands_discarded, 20);
+  EXPECT_EQ(allocations.load(), 0);
 }
 
 }  // namespace

@@ -1,0 +1,100 @@
+// The TCP command server (DESIGN.md §5, docs/protocol.md): newline-delimited
+// JSON on --listen (default 127.0.0.1:7070), many clients, one reply a
+// request. It runs on its own thread (the command task) with Boost.Asio and
+// hands validated commands to the control task through the node's lock-free
+// port (runtime/node_port.h): the control task never waits for the network.
+//
+// Limits per connection (config section `server`): the 4096-byte line (a
+// longer one is answered with an error and discarded as it arrives, never
+// buffered whole), a token-bucket rate limit, an idle timeout and a
+// line timeout (a line started and not ended: a client sending one byte a
+// second is cut off), and a cap on replies the client does not read. At most
+// server.max_connections at once.
+//
+// Security: listening on an address that is not loopback needs a token; with
+// a token every connection's first line must be {"cmd": "auth", "token": ...}
+// (compared in constant time); failures are logged, at most one line a
+// second, and after 10 in a minute new connections are refused until the
+// minute is over.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "core/params.h"
+#include "runtime/node_port.h"
+
+namespace diffctl {
+
+struct ListenAddress {
+  std::string host = "127.0.0.1";
+  int port = 7070;  // 0: an ephemeral port (tests)
+};
+
+/// "HOST:PORT", "[V6]:PORT" or ":PORT"/"PORT" (host 127.0.0.1). Throws
+/// std::invalid_argument naming what is wrong.
+ListenAddress ParseListenAddress(const std::string& text);
+
+/// Whether `host` (a literal address or "localhost") is a loopback address;
+/// other names are resolved, and all their addresses must be loopback.
+bool IsLoopbackHost(const std::string& host);
+
+/// An empty string when the server may listen on `host` with `token`; else
+/// why not (off loopback without a token).
+std::string CheckListenSecurity(const std::string& host, const std::string& token);
+
+struct ServerOptions {
+  ListenAddress listen;
+  std::string token;  // empty: no authentication (loopback only)
+  ServerParams limits;
+  int auth_failures_per_minute = 10;
+  std::size_t max_pending_reply_bytes = 1 << 20;  // unread replies; beyond, the connection is closed
+  /// Log lines (auth failures, refused connections); default: stderr.
+  std::function<void(const std::string&)> log;
+};
+
+/// Counters, live (relaxed atomics).
+struct ServerCounters {
+  std::atomic<std::int64_t> connections{0};          // accepted in all
+  std::atomic<std::int64_t> open{0};                 // open now
+  std::atomic<std::int64_t> refused{0};              // over max_connections or auth lock-out
+  std::atomic<std::int64_t> requests{0};             // lines received (including rejected)
+  std::atomic<std::int64_t> rejected{0};             // error replies to malformed or invalid requests
+  std::atomic<std::int64_t> rate_limited{0};         // error replies for the rate limit
+  std::atomic<std::int64_t> mailbox_full{0};         // commands refused: the port was full
+  std::atomic<std::int64_t> too_long{0};             // lines over the limit
+  std::atomic<std::int64_t> auth_failures{0};
+  std::atomic<std::int64_t> timeouts{0};             // connections closed by the idle or line timeout
+};
+
+class CommandServer {
+ public:
+  /// `params` gives the limits the codec checks commands against. `port`
+  /// (may be null: see SetPort) must stay valid until replaced or Stop().
+  CommandServer(const ServerOptions& options, const Params& params, NodePort* port = nullptr);
+  ~CommandServer();
+  CommandServer(const CommandServer&) = delete;
+  CommandServer& operator=(const CommandServer&) = delete;
+
+  /// Checks the address's security, binds and listens (throws
+  /// std::runtime_error naming the address and the reason), then serves on
+  /// a thread of its own.
+  void Start();
+  /// Closes every connection and joins the thread. Idempotent.
+  void Stop();
+  /// The node to drive (null: requests get "the controller is not
+  /// running"). Returns once the server's thread uses the new one.
+  void SetPort(NodePort* port);
+  /// The bound port (after Start).
+  int port() const;
+  const ServerCounters& counters() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace diffctl

@@ -1,0 +1,72 @@
+// The real-time node's door for a command server (io/command_server.h):
+// validated commands in, the halt flag, and a live status out. Everything
+// through lock-free mailboxes: the control task never waits for the network.
+//
+// One thread uses a port (the server's); the node serves it between
+// NodeHooks::on_started and on_stopping (runtime/realtime_node.h).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+
+#include "core/commands.h"
+#include "core/control_cycle.h"
+#include "core/message.h"
+#include "core/planner.h"
+#include "runtime/timing_stats.h"
+
+namespace diffctl {
+
+/// What `status` shows, published by the control task every cycle.
+struct LiveStatus {
+  double t_s = 0.0;  // since the node started
+  Pose2 estimate;
+  std::array<double, 6> covariance{};
+  Pose2 truth;  // the simulated robot's
+  bool has_truth = false;
+  MotionMode mode = MotionMode::kIdle;
+  HaltReason halt_reason = HaltReason::kNone;
+  TargetStatus target;
+  Twist2 reference, desired, measured;
+  WheelPair<double> duty_pct;
+  MracTheta theta{};
+  std::int64_t cycles = 0;
+  std::int64_t commands_accepted = 0;  // by the control cycle
+  std::int64_t commands_rejected = 0;  // by the control cycle (validation, planner capacity)
+  std::int64_t commands_discarded = 0; // queued before a halt
+  std::int64_t watchdog_stops = 0;
+  Message last_rejection;
+};
+
+/// The node's tasks, for their timing statistics.
+enum class NodeTask { kControl, kSupervisor, kPhysics, kVision, kCommand, kTelemetry };
+inline constexpr std::array<NodeTask, 6> kNodeTasks{NodeTask::kControl, NodeTask::kSupervisor,
+                                                    NodeTask::kPhysics, NodeTask::kVision,
+                                                    NodeTask::kCommand, NodeTask::kTelemetry};
+const char* NodeTaskName(NodeTask task);
+
+class NodePort {
+ public:
+  /// Points a queued command may carry (a 4096-byte protocol line holds fewer).
+  static constexpr int kMaxPoints = 1024;
+
+  virtual ~NodePort() = default;
+  /// Queues a validated motion command (not halt: see Halt) with its points,
+  /// which are copied; `arrival_ns` (CLOCK_MONOTONIC) is when its bytes
+  /// arrived, for the command latency. false: the mailbox is full (or too
+  /// many points); nothing was queued.
+  virtual bool Submit(const Command& command, std::span<const Waypoint> points,
+                      std::int64_t arrival_ns) = 0;
+  /// halt: honoured at the start of the next cycle; every command queued
+  /// before it is discarded, those after it are applied after it.
+  virtual void Halt(std::int64_t arrival_ns) = 0;
+  /// The newest status the control task published.
+  virtual const LiveStatus& ReadStatus() = 0;
+  /// A task's statistics, live (relaxed reads; runtime/timing_stats.h).
+  virtual const TaskStats& Stats(NodeTask task) const = 0;
+  /// From a command's arrival to the duty written by the cycle that applied it.
+  virtual const Histogram& CommandLatency() const = 0;
+};
+
+}  // namespace diffctl
