@@ -178,7 +178,16 @@ int main(int argc, char** argv) {
   run->add_option("--listen", run_options.listen,
                   "Command server address HOST:PORT (default 127.0.0.1:7070; port 0: any free "
                   "port). Off loopback it needs --token or --token-file");
-  run->add_flag("--no-listen", run_options.no_listen, "No command server");
+  run->add_flag("--no-listen", run_options.no_listen, "No TCP command server");
+  run->add_option("--http", run_options.http,
+                  "The web page and its WebSocket /ws, HOST:PORT (default 127.0.0.1:8080; port 0: "
+                  "any free port)");
+  run->add_flag("--no-http", run_options.no_http, "No web page");
+  run->add_option("--web-root", run_options.web_root,
+                  "Directory of the page's files (default: the repository's web/dist)");
+  run->add_option("--telemetry-rate", run_options.telemetry_rate_hz,
+                  "Telemetry frames a second on /ws (default 30)")
+      ->check(CLI::Range(0.1, 1000.0));
   run->add_option("--token", run_options.token,
                   "Token every client must send first ({\"cmd\": \"auth\", \"token\": ...}); "
                   "visible to other users in ps: prefer --token-file");

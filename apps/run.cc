@@ -68,9 +68,14 @@ int RunRealtime(const RunOptions& o) {
   // The command server listens before the robot starts: a busy port is an
   // error before anything moves.
   std::unique_ptr<CommandServer> server;
-  if (!o.no_listen) {
+  if (!o.no_listen || !o.no_http) {
     ServerOptions so;
-    so.listen = ParseListenAddress(o.listen);
+    so.tcp = !o.no_listen;
+    so.http = !o.no_http;
+    if (so.tcp) so.listen = ParseListenAddress(o.listen);
+    if (so.http) so.http_listen = ParseListenAddress(o.http);
+    so.web_root = o.web_root.empty() ? std::string(DIFFCTL_SOURCE_DIR) + "/web/dist" : o.web_root;
+    so.telemetry_rate_hz = o.telemetry_rate_hz;
     std::string warning;
     so.token = ReadToken(o.token, o.token_file, &warning);
     if (!warning.empty()) fmt::print(stderr, "diffctl: warning: {}\n", warning);
@@ -83,10 +88,14 @@ int RunRealtime(const RunOptions& o) {
                                            "address, --no-listen none)",
                                            e.what()));
     }
-    if (!o.quiet) {
+    if (!o.quiet && so.tcp) {
       fmt::print(stderr, "diffctl: commands on {}:{}{} (try: diffctl send --to {}:{} status)\n",
                  so.listen.host, server->port(), so.token.empty() ? "" : ", token required",
                  so.listen.host, server->port());
+    }
+    if (!o.quiet && so.http) {
+      fmt::print(stderr, "diffctl: the page is at http://{}:{}/\n", so.http_listen.host,
+                 server->http_port());
     }
   }
   NodeHooks hooks;

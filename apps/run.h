@@ -18,6 +18,10 @@ struct RunOptions {
   bool quiet = false;
   std::string listen = "127.0.0.1:7070";  // the command server (DESIGN.md §5)
   bool no_listen = false;
+  std::string http = "127.0.0.1:8080";  // the page and its WebSocket (docs/telemetry.md)
+  bool no_http = false;
+  std::string web_root;  // empty: the repository's web/dist
+  double telemetry_rate_hz = 30.0;
   std::string token, token_file;  // required when listen is not loopback
 };
 

@@ -2,27 +2,17 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cstdio>
-#include <deque>
 #include <future>
 #include <stdexcept>
-#include <thread>
-#include <unordered_set>
-#include <utility>  // before Asio: its awaitable.hpp uses std::exchange without including it
 
-#include <boost/asio.hpp>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "io/protocol.h"
+#include "io/server_impl.h"
 #include "io/timing_json.h"
 
 namespace diffctl {
-
-namespace asio = boost::asio;
-using tcp = asio::ip::tcp;
-using SteadyClock = std::chrono::steady_clock;
 
 // ------------------------------------------------------------ addresses ----
 
@@ -83,7 +73,11 @@ namespace {
 
 nlohmann::ordered_json PoseJson(const Pose2& p) { return {p.x, p.y, p.h}; }
 
-std::string StatusBody(NodePort& port, const ServerCounters& c) {
+}  // namespace
+
+std::string CommandServer::Impl::StatusBody() {
+  NodePort& port = *this->port;
+  const ServerCounters& c = counters;
   const LiveStatus& s = port.ReadStatus();
   nlohmann::ordered_json j;
   j["ok"] = true;
@@ -126,7 +120,10 @@ std::string StatusBody(NodePort& port, const ServerCounters& c) {
   j["command_latency_us"] = HistogramBriefJson(port.CommandLatency());
   j["connections"] = {{"open", c.open.load(std::memory_order_relaxed)},
                       {"accepted", c.connections.load(std::memory_order_relaxed)},
-                      {"refused", c.refused.load(std::memory_order_relaxed)}};
+                      {"refused", c.refused.load(std::memory_order_relaxed)},
+                      {"websocket", c.ws_open.load(std::memory_order_relaxed)}};
+  j["telemetry"] = {{"frames_sent", c.frames_sent.load(std::memory_order_relaxed)},
+                    {"frames_dropped", c.frames_dropped.load(std::memory_order_relaxed)}};
   std::string body = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   body.pop_back();  // the closing brace: EncodeObject adds the id and closes
   body.erase(0, 1);
@@ -139,71 +136,121 @@ std::int64_t MonotonicNs() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
+namespace {
 double Seconds(SteadyClock::duration d) { return std::chrono::duration<double>(d).count(); }
-
 }  // namespace
 
 // ---------------------------------------------------------------- server ----
 
-struct CommandServer::Impl {
-  class Connection;
-
-  Impl(const ServerOptions& o, const Params& p, NodePort* np)
-      : options(o), params(p), port(np), acceptor(io) {
-    if (!options.log) options.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+CommandServer::Impl::Impl(const ServerOptions& o, const Params& p, NodePort* np)
+    : options(o), params(p), port(np), acceptor(io), http_acceptor(io), telemetry_timer(io) {
+  if (!options.log) {
+    options.log = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   }
+}
 
-  void Accept();
-  void Log(const std::string& line) { options.log("diffctl server: " + line); }
-  // Auth failures: at most auth_failures_per_minute, then new connections are refused.
-  bool AuthLockedOut(SteadyClock::time_point now) {
-    while (!auth_failure_times.empty() && now - auth_failure_times.front() > std::chrono::minutes(1)) {
-      auth_failure_times.pop_front();
+// Auth failures: at most auth_failures_per_minute, then new connections are refused.
+bool CommandServer::Impl::AuthLockedOut(SteadyClock::time_point now) {
+  while (!auth_failure_times.empty() && now - auth_failure_times.front() > std::chrono::minutes(1)) {
+    auth_failure_times.pop_front();
+  }
+  return static_cast<int>(auth_failure_times.size()) >= options.auth_failures_per_minute;
+}
+
+void CommandServer::Impl::OnAuthFailure(const std::string& peer) {
+  const auto now = SteadyClock::now();
+  auth_failure_times.push_back(now);
+  counters.auth_failures.fetch_add(1, std::memory_order_relaxed);
+  ++auth_failures_unlogged;
+  if (now - last_auth_log >= std::chrono::seconds(1)) {  // at most one line a second
+    Log(fmt::format("authentication failed from {} ({} since the last report; {} in the last "
+                    "minute{})",
+                    peer, auth_failures_unlogged, auth_failure_times.size(),
+                    AuthLockedOut(now) ? ": refusing new connections for the rest of it" : ""));
+    auth_failures_unlogged = 0;
+    last_auth_log = now;
+  }
+}
+
+bool CommandServer::Impl::Refusing(std::size_t open_now) {
+  return static_cast<int>(open_now) > options.limits.max_connections;
+}
+
+bool CommandServer::Impl::TakeRateToken(ClientState& client) {
+  const auto now = SteadyClock::now();
+  const ServerParams& lim = options.limits;
+  client.tokens =
+      std::min(lim.rate_burst, client.tokens + Seconds(now - client.last_refill) * lim.rate_limit_hz);
+  client.last_refill = now;
+  if (client.tokens < 1.0) return false;
+  client.tokens -= 1.0;
+  return true;
+}
+
+HandleResult CommandServer::Impl::Handle(ClientState& client, std::string_view line,
+                                         std::int64_t arrival_ns) {
+  ServerCounters& c = counters;
+  c.requests.fetch_add(1, std::memory_order_relaxed);
+  ParseResult p = ParseRequest(line, params);
+  if (!TakeRateToken(client)) {
+    c.rate_limited.fetch_add(1, std::memory_order_relaxed);
+    return {EncodeError(fmt::format("rate limit: at most {:g} requests a second (bursts of {:g}) "
+                                    "on a connection (server.rate_limit, server.rate_burst)",
+                                    options.limits.rate_limit_hz, options.limits.rate_burst),
+                        p.id_json)};
+  }
+  if (!client.authed) {
+    if (!p.ok || p.request.kind != RequestKind::kAuth) {
+      c.rejected.fetch_add(1, std::memory_order_relaxed);
+      OnAuthFailure(client.peer);
+      return {EncodeError("authentication required: the first line must be {\"cmd\": \"auth\", "
+                          "\"token\": \"...\"}",
+                          ""),
+              true};
     }
-    return static_cast<int>(auth_failure_times.size()) >= options.auth_failures_per_minute;
-  }
-  void OnAuthFailure(const std::string& peer) {
-    const auto now = SteadyClock::now();
-    auth_failure_times.push_back(now);
-    counters.auth_failures.fetch_add(1, std::memory_order_relaxed);
-    ++auth_failures_unlogged;
-    if (now - last_auth_log >= std::chrono::seconds(1)) {  // at most one line a second
-      Log(fmt::format("authentication failed from {} ({} since the last report; {} in the last "
-                      "minute{})",
-                      peer, auth_failures_unlogged, auth_failure_times.size(),
-                      AuthLockedOut(now) ? ": refusing new connections for the rest of it" : ""));
-      auth_failures_unlogged = 0;
-      last_auth_log = now;
+    if (!TokenEquals(p.request.token, options.token)) {
+      c.rejected.fetch_add(1, std::memory_order_relaxed);
+      OnAuthFailure(client.peer);
+      return {EncodeError("authentication failed: wrong token", p.id_json), true};
     }
+    client.authed = true;
+    return {EncodeOk(p.id_json)};
   }
+  if (!p.ok) {
+    c.rejected.fetch_add(1, std::memory_order_relaxed);
+    return {EncodeError(p.error, p.id_json)};
+  }
+  if (p.request.kind == RequestKind::kAuth) return {EncodeOk(p.id_json)};  // no token needed, or done
+  if (port == nullptr) {
+    return {EncodeError("the controller is not running (starting or stopping)", p.id_json)};
+  }
+  if (p.request.kind == RequestKind::kStatus) return {EncodeObject(StatusBody(), p.id_json)};
+  if (p.request.command.type == CommandType::kHalt) {
+    port->Halt(arrival_ns);
+    return {EncodeOk(p.id_json)};
+  }
+  if (!port->Submit(p.request.command, p.request.points, arrival_ns)) {
+    c.mailbox_full.fetch_add(1, std::memory_order_relaxed);
+    return {EncodeError("busy: the control task's command mailbox is full; send it again",
+                        p.id_json)};
+  }
+  // Kept for the page's scene (the targets and the path of what is running).
+  submitted.push_back({next_seq++, p.request.command, std::move(p.request.points)});
+  if (submitted.size() > 64) submitted.pop_front();
+  return {EncodeOk(p.id_json)};
+}
 
-  ServerOptions options;
-  Params params;
-  NodePort* port;
-  asio::io_context io;
-  tcp::acceptor acceptor;
-  std::thread thread;
-  ServerCounters counters;
-  std::unordered_set<std::shared_ptr<Connection>> connections;
-  std::deque<SteadyClock::time_point> auth_failure_times;
-  SteadyClock::time_point last_auth_log{};
-  std::int64_t auth_failures_unlogged = 0;
-  int bound_port = 0;
-  bool running = false;
-};
+// ----------------------------------------------------------- TCP sessions ----
 
-class CommandServer::Impl::Connection : public std::enable_shared_from_this<Connection> {
+class TcpSession : public std::enable_shared_from_this<TcpSession> {
  public:
-  Connection(Impl* server, tcp::socket socket)
-      : server_(server),
-        socket_(std::move(socket)),
-        timer_(server->io),
-        authed_(server->options.token.empty()),
-        tokens_(server->options.limits.rate_burst) {
+  using Impl = CommandServer::Impl;
+  TcpSession(Impl* server, tcp::socket socket)
+      : server_(server), socket_(std::move(socket)), timer_(server->io), client_(server->options) {
     boost::system::error_code ec;
     const auto ep = socket_.remote_endpoint(ec);
-    peer_ = ec ? "?" : fmt::format("{}:{}", ep.address().to_string(), ep.port());
-    last_byte_ = last_refill_ = SteadyClock::now();
+    client_.peer = ec ? "?" : fmt::format("{}:{}", ep.address().to_string(), ep.port());
+    last_byte_ = SteadyClock::now();
   }
 
   void Start() {
@@ -225,7 +272,7 @@ class CommandServer::Impl::Connection : public std::enable_shared_from_this<Conn
     socket_.shutdown(tcp::socket::shutdown_both, ec);
     socket_.close(ec);
     server_->counters.open.fetch_sub(1, std::memory_order_relaxed);
-    server_->connections.erase(shared_from_this());
+    server_->tcp_sessions.erase(shared_from_this());
   }
 
  private:
@@ -250,86 +297,13 @@ class CommandServer::Impl::Connection : public std::enable_shared_from_this<Conn
           line_start_ = last_byte_;  // the rest of it is still a line in progress
           return;
         }
-        Handle(e.line, arrival);
+        HandleResult r = server_->Handle(client_, e.line, arrival);
+        Send(std::move(r.reply));
+        if (r.close) closing_ = true;
       });
       if (framer_.partial() && !was_partial) line_start_ = last_byte_;
       if (!closing_) Read();
     });
-  }
-
-  bool TakeRateToken() {
-    const auto now = SteadyClock::now();
-    const ServerParams& lim = server_->options.limits;
-    tokens_ = std::min(lim.rate_burst, tokens_ + Seconds(now - last_refill_) * lim.rate_limit_hz);
-    last_refill_ = now;
-    if (tokens_ < 1.0) return false;
-    tokens_ -= 1.0;
-    return true;
-  }
-
-  void Handle(std::string_view line, std::int64_t arrival_ns) {
-    ServerCounters& c = server_->counters;
-    c.requests.fetch_add(1, std::memory_order_relaxed);
-    ParseResult p = ParseRequest(line, server_->params);
-    if (!TakeRateToken()) {
-      c.rate_limited.fetch_add(1, std::memory_order_relaxed);
-      Send(EncodeError(fmt::format("rate limit: at most {:g} requests a second (bursts of {:g}) "
-                                   "on a connection (server.rate_limit, server.rate_burst)",
-                                   server_->options.limits.rate_limit_hz,
-                                   server_->options.limits.rate_burst),
-                       p.id_json));
-      return;
-    }
-    if (!authed_) {
-      if (!p.ok || p.request.kind != RequestKind::kAuth) {
-        c.rejected.fetch_add(1, std::memory_order_relaxed);
-        server_->OnAuthFailure(peer_);
-        Refuse("authentication required: the first line must be {\"cmd\": \"auth\", \"token\": "
-               "\"...\"}");
-        return;
-      }
-      if (!TokenEquals(p.request.token, server_->options.token)) {
-        c.rejected.fetch_add(1, std::memory_order_relaxed);
-        server_->OnAuthFailure(peer_);
-        Send(EncodeError("authentication failed: wrong token", p.id_json));
-        closing_ = true;
-        return;
-      }
-      authed_ = true;
-      Send(EncodeOk(p.id_json));
-      return;
-    }
-    if (!p.ok) {
-      c.rejected.fetch_add(1, std::memory_order_relaxed);
-      Send(EncodeError(p.error, p.id_json));
-      return;
-    }
-    if (server_->port == nullptr) {
-      Send(EncodeError("the controller is not running (starting or stopping)", p.id_json));
-      return;
-    }
-    switch (p.request.kind) {
-      case RequestKind::kAuth:
-        Send(EncodeOk(p.id_json));  // already authenticated, or no token needed
-        return;
-      case RequestKind::kStatus:
-        Send(EncodeObject(StatusBody(*server_->port, c), p.id_json));
-        return;
-      case RequestKind::kMotion:
-        break;
-    }
-    if (p.request.command.type == CommandType::kHalt) {
-      server_->port->Halt(arrival_ns);
-      Send(EncodeOk(p.id_json));
-      return;
-    }
-    if (!server_->port->Submit(p.request.command, p.request.points, arrival_ns)) {
-      c.mailbox_full.fetch_add(1, std::memory_order_relaxed);
-      Send(EncodeError("busy: the control task's command mailbox is full; send it again",
-                       p.id_json));
-      return;
-    }
-    Send(EncodeOk(p.id_json));
   }
 
   void Send(std::string reply) {
@@ -390,26 +364,30 @@ class CommandServer::Impl::Connection : public std::enable_shared_from_this<Conn
   Impl* server_;
   tcp::socket socket_;
   asio::steady_timer timer_;
-  std::string peer_;
+  ClientState client_;
   std::array<char, 4096> buffer_{};
   LineFramer framer_;
   std::deque<std::string> out_;
   std::size_t pending_bytes_ = 0;
-  bool authed_;
   bool closing_ = false, closed_ = false;
-  double tokens_;
-  SteadyClock::time_point last_refill_, last_byte_, line_start_;
+  SteadyClock::time_point last_byte_, line_start_;
 };
 
-void CommandServer::Impl::Accept() {
+void CommandServer::Impl::CloseAll() {
+  const auto open = tcp_sessions;  // Close erases
+  for (const auto& c : open) c->Close();
+  CloseWebSessions();
+}
+
+void CommandServer::Impl::AcceptTcp() {
   acceptor.async_accept([this](boost::system::error_code ec, tcp::socket socket) {
     if (!acceptor.is_open()) return;
     if (!ec) {
       counters.connections.fetch_add(1, std::memory_order_relaxed);
       counters.open.fetch_add(1, std::memory_order_relaxed);
-      auto c = std::make_shared<Connection>(this, std::move(socket));
-      connections.insert(c);
-      if (static_cast<int>(connections.size()) > options.limits.max_connections) {
+      auto c = std::make_shared<TcpSession>(this, std::move(socket));
+      tcp_sessions.insert(c);
+      if (Refusing(tcp_sessions.size() + web_sessions.size())) {
         counters.refused.fetch_add(1, std::memory_order_relaxed);
         c->Refuse(fmt::format("too many connections: at most {} (server.max_connections)",
                               options.limits.max_connections));
@@ -420,9 +398,34 @@ void CommandServer::Impl::Accept() {
       }
       c->Start();
     }
-    Accept();
+    AcceptTcp();
   });
 }
+
+// ---------------------------------------------------------------- server ----
+
+namespace {
+
+// Binds `acceptor` to host:port; throws naming the address.
+void Listen(asio::io_context& io, tcp::acceptor& acceptor, const ListenAddress& a) {
+  const std::string where = fmt::format("{}:{}", a.host, a.port);
+  boost::system::error_code ec;
+  asio::ip::address address = asio::ip::make_address(a.host, ec);
+  if (ec) {
+    tcp::resolver resolver(io);
+    const auto results = resolver.resolve(a.host, "", ec);
+    if (ec || results.empty()) throw std::runtime_error("cannot listen on " + where + ": unknown host");
+    address = results.begin()->endpoint().address();
+  }
+  const tcp::endpoint endpoint(address, static_cast<unsigned short>(a.port));
+  acceptor.open(endpoint.protocol(), ec);
+  if (!ec) acceptor.set_option(tcp::acceptor::reuse_address(true), ec);
+  if (!ec) acceptor.bind(endpoint, ec);
+  if (!ec) acceptor.listen(asio::socket_base::max_listen_connections, ec);
+  if (ec) throw std::runtime_error("cannot listen on " + where + ": " + ec.message());
+}
+
+}  // namespace
 
 CommandServer::CommandServer(const ServerOptions& options, const Params& params, NodePort* port)
     : impl_(std::make_unique<Impl>(options, params, port)) {}
@@ -432,28 +435,28 @@ CommandServer::~CommandServer() { Stop(); }
 void CommandServer::Start() {
   Impl& s = *impl_;
   if (s.running) return;
-  const std::string where = fmt::format("{}:{}", s.options.listen.host, s.options.listen.port);
-  if (const std::string why = CheckListenSecurity(s.options.listen.host, s.options.token); !why.empty()) {
-    throw std::runtime_error(why);
-  }
-  boost::system::error_code ec;
-  asio::ip::address address = asio::ip::make_address(s.options.listen.host, ec);
-  if (ec) {
-    tcp::resolver resolver(s.io);
-    const auto results = resolver.resolve(s.options.listen.host, "", ec);
-    if (ec || results.empty()) {
-      throw std::runtime_error("cannot listen on " + where + ": unknown host");
+  if (s.options.tcp) {
+    if (const std::string why = CheckListenSecurity(s.options.listen.host, s.options.token); !why.empty()) {
+      throw std::runtime_error(why);
     }
-    address = results.begin()->endpoint().address();
   }
-  const tcp::endpoint endpoint(address, static_cast<unsigned short>(s.options.listen.port));
-  s.acceptor.open(endpoint.protocol(), ec);
-  if (!ec) s.acceptor.set_option(tcp::acceptor::reuse_address(true), ec);
-  if (!ec) s.acceptor.bind(endpoint, ec);
-  if (!ec) s.acceptor.listen(asio::socket_base::max_listen_connections, ec);
-  if (ec) throw std::runtime_error("cannot listen on " + where + ": " + ec.message());
-  s.bound_port = s.acceptor.local_endpoint().port();
-  s.Accept();
+  if (s.options.http) {
+    if (const std::string why = CheckListenSecurity(s.options.http_listen.host, s.options.token);
+        !why.empty()) {
+      throw std::runtime_error(why + " (--http)");
+    }
+  }
+  if (s.options.tcp) {
+    Listen(s.io, s.acceptor, s.options.listen);
+    s.bound_port = s.acceptor.local_endpoint().port();
+    s.AcceptTcp();
+  }
+  if (s.options.http) {
+    Listen(s.io, s.http_acceptor, s.options.http_listen);
+    s.bound_http_port = s.http_acceptor.local_endpoint().port();
+    s.AcceptHttp();
+    s.StartTelemetry();
+  }
   s.running = true;
   s.thread = std::thread([&s] { s.io.run(); });
 }
@@ -464,8 +467,9 @@ void CommandServer::Stop() {
   asio::post(s.io, [&s] {
     boost::system::error_code ec;
     s.acceptor.close(ec);
-    const auto open = s.connections;  // Close erases
-    for (const auto& c : open) c->Close();
+    s.http_acceptor.close(ec);
+    s.telemetry_timer.cancel();
+    s.CloseAll();
     s.io.stop();
   });
   s.thread.join();
@@ -474,19 +478,26 @@ void CommandServer::Stop() {
 
 void CommandServer::SetPort(NodePort* port) {
   Impl& s = *impl_;
-  if (!s.running) {
+  auto set = [&s, port] {
     s.port = port;
+    s.submitted.clear();  // a new node counts its commands from 0
+    s.next_seq = 0;
+    s.scene_command_id = s.scene_points_version = ~0ull;
+  };
+  if (!s.running) {
+    set();
     return;
   }
   std::promise<void> done;
   asio::post(s.io, [&] {
-    s.port = port;
+    set();
     done.set_value();
   });
   done.get_future().wait();
 }
 
 int CommandServer::port() const { return impl_->bound_port; }
+int CommandServer::http_port() const { return impl_->bound_http_port; }
 
 const ServerCounters& CommandServer::counters() const { return impl_->counters; }
 

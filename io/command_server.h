@@ -1,6 +1,10 @@
-// The TCP command server (DESIGN.md §5, docs/protocol.md): newline-delimited
-// JSON on --listen (default 127.0.0.1:7070), many clients, one reply a
+// The command server (DESIGN.md §5, docs/protocol.md): newline-delimited
+// JSON over TCP on --listen (default 127.0.0.1:7070), and, on --http
+// (default 127.0.0.1:8080), the web page's static files and a WebSocket
+// `/ws` that streams telemetry frames (docs/telemetry.md) and takes the same
+// requests with the same codec, limits and token. Many clients, one reply a
 // request. It runs on its own thread (the command task) with Boost.Asio and
+// Beast, and
 // hands validated commands to the control task through the node's lock-free
 // port (runtime/node_port.h): the control task never waits for the network.
 //
@@ -48,6 +52,12 @@ std::string CheckListenSecurity(const std::string& host, const std::string& toke
 
 struct ServerOptions {
   ListenAddress listen;
+  bool tcp = true;             // serve the TCP protocol on `listen`
+  bool http = false;           // serve the page and /ws on `http_listen`
+  ListenAddress http_listen{"127.0.0.1", 8080};
+  std::string web_root;        // the page's files (web/dist); missing: a page that says how to build it
+  double telemetry_rate_hz = 30.0;
+  std::string source = "run";  // hello.source: run or replay
   std::string token;  // empty: no authentication (loopback only)
   ServerParams limits;
   int auth_failures_per_minute = 10;
@@ -68,6 +78,10 @@ struct ServerCounters {
   std::atomic<std::int64_t> too_long{0};             // lines over the limit
   std::atomic<std::int64_t> auth_failures{0};
   std::atomic<std::int64_t> timeouts{0};             // connections closed by the idle or line timeout
+  std::atomic<std::int64_t> http_requests{0};
+  std::atomic<std::int64_t> ws_open{0};              // WebSocket clients now
+  std::atomic<std::int64_t> frames_sent{0};
+  std::atomic<std::int64_t> frames_dropped{0};       // a client had not taken its previous frame
 };
 
 class CommandServer {
@@ -88,12 +102,15 @@ class CommandServer {
   /// The node to drive (null: requests get "the controller is not
   /// running"). Returns once the server's thread uses the new one.
   void SetPort(NodePort* port);
-  /// The bound port (after Start).
+  /// The bound ports (after Start); 0 when not served.
   int port() const;
+  int http_port() const;
   const ServerCounters& counters() const;
 
+ public:
+  struct Impl;  // io/server_impl.h (the sessions use it)
+
  private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -13,6 +13,7 @@
 #include "core/commands.h"
 #include "core/control_cycle.h"
 #include "core/message.h"
+#include "config/scenario.h"
 #include "core/planner.h"
 #include "runtime/timing_stats.h"
 
@@ -28,6 +29,9 @@ struct LiveStatus {
   MotionMode mode = MotionMode::kIdle;
   HaltReason halt_reason = HaltReason::kNone;
   TargetStatus target;
+  Pose2 ref;         // the reference pose: the ghost or the current virtual point
+  PoseError error;   // in the robot frame
+  bool vision = false;  // a camera pose was fused in this cycle
   Twist2 reference, desired, measured;
   WheelPair<double> duty_pct;
   MracTheta theta{};
@@ -37,6 +41,15 @@ struct LiveStatus {
   std::int64_t commands_discarded = 0; // queued before a halt
   std::int64_t watchdog_stops = 0;
   Message last_rejection;
+  // For the page's scene: the planner's upcoming virtual points, and which
+  // command was applied last (a script's by index, or a server's by seq).
+  std::array<Pose2, Planner::kVirtualPointWindow> virtual_points{};
+  int num_virtual_points = 0;
+  std::uint64_t virtual_points_version = 0;
+  std::uint64_t command_id = 0;  // changes with every accepted command
+  std::int64_t last_script_command = -1;  // index into the script's commands
+  std::int64_t last_port_command = -1;    // seq of the server's command
+  bool last_from_port = false;            // which of the two was applied last
 };
 
 /// The node's tasks, for their timing statistics.
@@ -67,6 +80,10 @@ class NodePort {
   virtual const TaskStats& Stats(NodeTask task) const = 0;
   /// From a command's arrival to the duty written by the cycle that applied it.
   virtual const Histogram& CommandLatency() const = 0;
+  /// The script's commands (LiveStatus::last_script_command indexes them).
+  virtual std::span<const TimedCommand> ScriptCommands() const = 0;
+  /// The robot and controller's parameters, the field.
+  virtual const Params& params() const = 0;
 };
 
 }  // namespace diffctl

@@ -57,7 +57,9 @@ struct Shared {
 
 class Port final : public NodePort {
  public:
-  explicit Port(Shared* shared) : shared_(shared) {}
+  Port(Shared* shared, const Scenario* scenario) : shared_(shared), scenario_(scenario) {}
+  std::span<const TimedCommand> ScriptCommands() const override { return scenario_->commands; }
+  const Params& params() const override { return scenario_->params; }
   bool Submit(const Command& command, std::span<const Waypoint> points,
               std::int64_t arrival_ns) override {
     if (points.size() > static_cast<std::size_t>(kMaxPoints)) return false;
@@ -85,6 +87,7 @@ class Port final : public NodePort {
 
  private:
   Shared* shared_;
+  const Scenario* scenario_;
   std::int64_t pushed_ = 0;  // the server thread's
 };
 
@@ -177,6 +180,8 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
   SupervisorDecision decision;
   std::int64_t cycles = 0;
   std::int64_t port_consumed = 0, discard_below = 0, from_port = 0, discarded = 0;
+  std::int64_t last_script = -1, last_port = -1;
+  bool last_from_port = false;
   auto control_body = [&] {
     const double t = since_start(clock.NowNs());
     CycleInput in;
@@ -190,7 +195,11 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
     const bool port_halt = halt_seq >= 0;
     if (port_halt) discard_below = std::max(discard_below, halt_seq);
     std::size_t nc = 0;
-    while (nc < commands.size() && shared->commands.TryPop(&commands[nc])) arrivals[nc++] = 0;
+    while (nc < commands.size() && shared->commands.TryPop(&commands[nc])) {
+      arrivals[nc++] = 0;
+      ++last_script;  // the script's commands arrive in order
+      last_from_port = false;
+    }
     PortCommand pc;
     while (nc < commands.size() && shared->port_commands.TryPop(&pc)) {
       ++port_consumed;
@@ -199,6 +208,8 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
         continue;
       }
       ++from_port;
+      last_port = pc.seq;
+      last_from_port = true;
       arrivals[nc] = pc.arrival_ns;
       commands[nc++] = pc.command;
     }
@@ -246,6 +257,19 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
     live.mode = r.mode;
     live.halt_reason = r.halt_reason;
     live.target = cycle.planner().target();
+    live.ref = r.reference.pose;
+    live.error = r.error;
+    live.vision = r.fixes_fused > 0;
+    {
+      const std::span<const Pose2> vp = cycle.planner().virtual_points();
+      live.num_virtual_points = static_cast<int>(std::min(vp.size(), live.virtual_points.size()));
+      std::copy_n(vp.begin(), live.num_virtual_points, live.virtual_points.begin());
+      live.virtual_points_version = cycle.planner().virtual_points_version();
+    }
+    live.command_id = cycle.planner().target().command_id;
+    live.last_script_command = last_script;
+    live.last_port_command = last_port;
+    live.last_from_port = last_from_port;
     live.reference = r.reference.twist;
     live.desired = r.desired;
     live.measured = r.measured;
@@ -305,7 +329,7 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
   log_task.Start(t0);
   shared->stats = {&control.stats(),      &supervisor_task.stats(), &robot.physics_stats(),
                    &robot.vision_stats(), &script.stats(),          &log_task.stats()};
-  Port port(shared.get());
+  Port port(shared.get(), &scenario);
   if (hooks != nullptr && hooks->on_started) hooks->on_started(port);
 
   // The calling thread: waits, reports, stops.

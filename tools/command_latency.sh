@@ -11,7 +11,7 @@ n=${2:-100}
 port=${3:-7079}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-"$bin" run --listen "127.0.0.1:$port" --duration $((n / 8 + 4)) -q --summary "$out/run.json" \
+"$bin" run --listen "127.0.0.1:$port" --no-http --duration $((n / 8 + 4)) -q --summary "$out/run.json" \
   > "$out/run.txt" 2> "$out/err.txt" &
 pid=$!
 for _ in $(seq 100); do  # until it answers

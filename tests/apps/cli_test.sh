@@ -58,13 +58,13 @@ check "tune --set without a scenario is refused" "[ $? -ne 0 ] && grep -q -- '--
 check "tune --search needs a scenario" "[ $? -ne 0 ] && grep -q -- '--search needs --scenario' '$tmp/err'"
 "$bin" tune --scenario scenarios/bench/step_offset.yaml --search --set planner.speed=0.3 > "$tmp/search" 2>&1
 check "tune --search prints a snippet" "[ $? -eq 0 ] && grep -q '<- best' '$tmp/search' && grep -q '^  bandwidth: ' '$tmp/search' && grep -q '^  damping: ' '$tmp/search'"
-"$bin" run --duration 3 --listen 127.0.0.1:0 --log "$tmp/run.csv" --summary "$tmp/run.json" -q > "$tmp/runout" 2> "$tmp/runerr"
+"$bin" run --duration 3 --listen 127.0.0.1:0 --no-http --log "$tmp/run.csv" --summary "$tmp/run.json" -q > "$tmp/runout" 2> "$tmp/runerr"
 check "run --duration 3 exits 0" "[ $? -eq 0 ]"
 check "run prints the timing table" "grep -q 'control ' '$tmp/runout' && grep -q 'wake min' '$tmp/runout'"
 check "run's log has a row per control period (52 ms: about 57 in 3 s)" "[ \$((\$(wc -l < '$tmp/run.csv') - 1)) -ge 50 ] && [ \$((\$(wc -l < '$tmp/run.csv') - 1)) -le 60 ]"
 check "run's log rows are one period apart, but for counted overruns" "awk -F, 'NR > 2 && \$1 - prev > 0.078 {gaps++} NR > 1 {prev = \$1} END {print gaps + 0}' '$tmp/run.csv' | { read g; o=\$(grep -A2 '\"control\"' '$tmp/run.json' | grep -o '\"overruns\": [0-9]*' | grep -o '[0-9]*\$'); [ \"\$g\" -le \"\${o:-0}\" ]; }"
 check "run's summary has per-task timing" "grep -q '\"wake_latency\"' '$tmp/run.json' && grep -q '\"telemetry\"' '$tmp/run.json'"
-"$bin" run --duration 0.5 --no-listen --log "$tmp/companion.csv" -q > /dev/null 2>&1
+"$bin" run --duration 0.5 --no-listen --no-http --log "$tmp/companion.csv" -q > /dev/null 2>&1
 check "run writes the log's companion JSON" "[ -s '$tmp/companion.json' ] && grep -q '\"timing\"' '$tmp/companion.json'"
 "$bin" rt-bench --rate 500 --seconds 0.5 > "$tmp/rt.json" 2> /dev/null
 check "rt-bench prints JSON stats" "[ $? -eq 0 ] && grep -q '\"p99_us\"' '$tmp/rt.json' && grep -q '\"activations\"' '$tmp/rt.json'"
@@ -76,7 +76,7 @@ check "rt-bench --policy other runs SCHED_OTHER" "grep -q '\"policy\": \"other\"
 "$bin" rt-bench --policy round-robin > /dev/null 2>&1
 check "rt-bench rejects an unknown --policy" "[ $? -ne 0 ]"
 # diffctl send against a running diffctl run on an ephemeral loopback port.
-"$bin" run --duration 8 --listen 127.0.0.1:0 --summary "$tmp/srv.json" > "$tmp/srvout" 2> "$tmp/srverr" &
+"$bin" run --duration 8 --listen 127.0.0.1:0 --http 127.0.0.1:0 --summary "$tmp/srv.json" > "$tmp/srvout" 2> "$tmp/srverr" &
 srv=$!
 port=""
 for _ in $(seq 100); do
@@ -107,7 +107,7 @@ check "run stops on SIGINT with exit 0" "[ $? -eq 0 ]"
 check "run's summary counts the clients' commands" "awk '/\"commands_from_server\"|\"commands_discarded_by_halt\"/ {gsub(/,/, \"\"); n += \$2} END {exit n != 2}' '$tmp/srv.json'"
 "$bin" send --to 127.0.0.1:1 status > "$tmp/bad" 2>&1
 check "send: no server exits 2 and says so" "[ $? -eq 2 ] && grep -q 'cannot connect to 127.0.0.1:1' '$tmp/bad'"
-"$bin" run --duration 1 --listen 0.0.0.0:0 -q > "$tmp/out" 2>&1
+"$bin" run --duration 1 --listen 0.0.0.0:0 --no-http -q > "$tmp/out" 2>&1
 check "run off loopback without a token is refused" "[ $? -ne 0 ] && grep -q 'needs --token' '$tmp/out'"
 "$bin" sim /nonexistent.yaml > "$tmp/out" 2>&1
 check "missing file exits non-zero" "[ $? -ne 0 ]"

@@ -1,0 +1,497 @@
+// The page's server (docs/telemetry.md): static files at /, a WebSocket at
+// /ws that streams telemetry frames and takes protocol requests. Part of
+// CommandServer (io/command_server.h), on its thread.
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "io/server_impl.h"
+
+namespace diffctl {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+
+namespace {
+
+constexpr std::size_t kMaxWsMessage = 64 * 1024;  // above: the connection fails (close 1009)
+constexpr int kTimingEvery = 30;                  // frames between two with timing
+constexpr std::size_t kMaxScenePath = 2000;       // path points sent for display
+constexpr int kSendBuffer = 64 * 1024;            // SO_SNDBUF of a WebSocket [bytes]
+
+std::string Dump(const nlohmann::ordered_json& j) {
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+nlohmann::ordered_json Pose(const Pose2& p) { return {p.x, p.y, p.h}; }
+
+std::string_view MimeType(std::string_view path) {
+  const auto ext = path.substr(std::min(path.size(), path.rfind('.')));
+  if (ext == ".html") return "text/html; charset=utf-8";
+  if (ext == ".js" || ext == ".mjs") return "text/javascript; charset=utf-8";
+  if (ext == ".css") return "text/css; charset=utf-8";
+  if (ext == ".json" || ext == ".map") return "application/json";
+  if (ext == ".png") return "image/png";
+  if (ext == ".svg") return "image/svg+xml";
+  if (ext == ".ico") return "image/x-icon";
+  if (ext == ".woff2") return "font/woff2";
+  return "application/octet-stream";
+}
+
+constexpr const char* kNotBuiltPage =
+    "<!doctype html><meta charset=utf-8><title>diffctl</title>"
+    "<body style='font-family:sans-serif;background:#111;color:#ddd;padding:2em'>"
+    "<h1>diffctl</h1><p>The page is not built. Run <code>./dev build</code> (it runs "
+    "<code>npm ci &amp;&amp; npm run build</code> in <code>web/</code>), or give "
+    "<code>--web-root DIR</code>. The WebSocket <code>/ws</code> works already.</p>";
+
+}  // namespace
+
+// ------------------------------------------------------------ WebSocket ----
+
+class WebSession : public std::enable_shared_from_this<WebSession> {
+ public:
+  using Impl = CommandServer::Impl;
+  WebSession(Impl* server, tcp::socket&& socket, std::string peer)
+      : server_(server), ws_(std::move(socket)), client_(server->options) {
+    client_.peer = std::move(peer);
+  }
+
+  void Start(http::request<http::string_body> request) {
+    ws_.read_message_max(kMaxWsMessage);
+    // A small kernel send buffer: a client that stalls is dropped frames after
+    // about 2 s of them at 30 Hz, instead of getting seconds of stale ones later.
+    beast::error_code ec;
+    beast::get_lowest_layer(ws_).socket().set_option(asio::socket_base::send_buffer_size(kSendBuffer), ec);
+    websocket::stream_base::timeout timeout{};
+    timeout.handshake_timeout = std::chrono::seconds(10);
+    timeout.idle_timeout = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(server_->options.limits.idle_timeout_s));
+    timeout.keep_alive_pings = true;
+    ws_.set_option(timeout);
+    ws_.set_option(websocket::stream_base::decorator(
+        [](websocket::response_type& res) { res.set(http::field::server, "diffctl"); }));
+    auto self = shared_from_this();
+    ws_.async_accept(request, [this, self](beast::error_code ec) {
+      if (ec) {
+        Close();
+        return;
+      }
+      open_ = true;
+      server_->counters.ws_open.fetch_add(1, std::memory_order_relaxed);
+      Queue(server_->HelloMessage(), false);
+      if (client_.authed && !server_->scene.empty()) Queue(server_->scene, false);
+      Read();
+    });
+  }
+
+  /// A frame for this client: dropped when the previous one is still queued.
+  void SendFrame(const std::string& body) {
+    if (!open_ || !client_.authed) return;
+    ++seq_;
+    if (frame_queued_) {
+      ++dropped_;
+      server_->counters.frames_dropped.fetch_add(1, std::memory_order_relaxed);
+      return;
+    }
+    frame_queued_ = true;
+    Queue(fmt::format("{{\"type\":\"frame\",\"seq\":{},\"dropped\":{},{}", seq_, dropped_, body), true);
+  }
+
+  void SendScene(const std::string& scene) {
+    if (open_ && client_.authed) Queue(scene, false);
+  }
+
+  void Close() {
+    if (closed_) return;
+    closed_ = true;
+    if (open_) server_->counters.ws_open.fetch_sub(1, std::memory_order_relaxed);
+    open_ = false;
+    beast::error_code ec;
+    beast::get_lowest_layer(ws_).socket().shutdown(tcp::socket::shutdown_both, ec);
+    beast::get_lowest_layer(ws_).socket().close(ec);
+    server_->counters.open.fetch_sub(1, std::memory_order_relaxed);
+    server_->web_sessions.erase(shared_from_this());
+  }
+
+ private:
+  void Read() {
+    auto self = shared_from_this();
+    ws_.async_read(buffer_, [this, self](beast::error_code ec, std::size_t) {
+      if (ec || closed_) {
+        Close();  // closed by the client, a protocol error, or a message over 64 KiB
+        return;
+      }
+      const std::int64_t arrival = MonotonicNs();
+      const std::string text = beast::buffers_to_string(buffer_.data());
+      buffer_.consume(buffer_.size());
+      if (!ws_.got_text()) {
+        server_->counters.rejected.fetch_add(1, std::memory_order_relaxed);
+        Queue(Strip(EncodeError("binary messages are not requests: send each request as a text "
+                                "message (a JSON object, docs/protocol.md)",
+                                "")),
+              false);
+      } else if (text.size() > kMaxLineBytes) {
+        server_->counters.requests.fetch_add(1, std::memory_order_relaxed);
+        server_->counters.too_long.fetch_add(1, std::memory_order_relaxed);
+        server_->counters.rejected.fetch_add(1, std::memory_order_relaxed);
+        Queue(Strip(EncodeError(fmt::format("message is {} bytes; at most {} allowed", text.size(),
+                                            kMaxLineBytes),
+                                "")),
+              false);
+      } else {
+        const bool was_authed = client_.authed;
+        HandleResult r = server_->Handle(client_, text, arrival);
+        Queue(Strip(r.reply), false);
+        if (!was_authed && client_.authed && !server_->scene.empty()) Queue(server_->scene, false);
+        if (r.close) {
+          closing_ = true;
+          return;
+        }
+      }
+      Read();
+    });
+  }
+
+  static std::string Strip(std::string line) {
+    if (!line.empty() && line.back() == '\n') line.pop_back();
+    return line;
+  }
+
+  struct Out {
+    std::string text;
+    bool frame;
+  };
+
+  void Queue(std::string text, bool frame) {
+    if (closed_) return;
+    pending_bytes_ += text.size();
+    out_.push_back({std::move(text), frame});
+    if (pending_bytes_ > server_->options.max_pending_reply_bytes) {
+      Close();  // the client does not read: it is not waited for
+      return;
+    }
+    if (out_.size() == 1) Write();
+  }
+
+  void Write() {
+    auto self = shared_from_this();
+    ws_.text(true);
+    ws_.async_write(asio::buffer(out_.front().text), [this, self](beast::error_code ec, std::size_t) {
+      if (ec || closed_) {
+        Close();
+        return;
+      }
+      if (out_.front().frame) {
+        frame_queued_ = false;
+        server_->counters.frames_sent.fetch_add(1, std::memory_order_relaxed);
+      }
+      pending_bytes_ -= out_.front().text.size();
+      out_.pop_front();
+      if (!out_.empty()) {
+        Write();
+      } else if (closing_) {
+        auto s = shared_from_this();
+        ws_.async_close(websocket::close_code::policy_error, [this, s](beast::error_code) { Close(); });
+      }
+    });
+  }
+
+  Impl* server_;
+  websocket::stream<beast::tcp_stream> ws_;
+  ClientState client_;
+  beast::flat_buffer buffer_;
+  std::deque<Out> out_;
+  std::size_t pending_bytes_ = 0;
+  std::int64_t seq_ = 0, dropped_ = 0;
+  bool frame_queued_ = false;
+  bool open_ = false, closing_ = false, closed_ = false;
+};
+
+// ----------------------------------------------------------------- HTTP ----
+
+class HttpSession : public std::enable_shared_from_this<HttpSession> {
+ public:
+  using Impl = CommandServer::Impl;
+  HttpSession(Impl* server, tcp::socket&& socket) : server_(server), stream_(std::move(socket)) {
+    beast::error_code ec;
+    const auto ep = stream_.socket().remote_endpoint(ec);
+    peer_ = ec ? "?" : fmt::format("{}:{}", ep.address().to_string(), ep.port());
+  }
+
+  void Start() { Read(); }
+
+ private:
+  void Read() {
+    parser_.emplace();
+    parser_->header_limit(8192);
+    parser_->body_limit(8192);
+    stream_.expires_after(std::chrono::seconds(30));
+    auto self = shared_from_this();
+    http::async_read(stream_, buffer_, *parser_, [this, self](beast::error_code ec, std::size_t) {
+      if (ec) {
+        Done();
+        return;
+      }
+      OnRequest(parser_->release());
+    });
+  }
+
+  void OnRequest(http::request<http::string_body> req) {
+    server_->counters.http_requests.fetch_add(1, std::memory_order_relaxed);
+    if (websocket::is_upgrade(req)) {
+      if (req.target() != "/ws") return Reply(Text(req, http::status::not_found, "no WebSocket here: use /ws\n"));
+      // Only pages of this server (or non-browser clients, without Origin) may
+      // open the WebSocket: another site open in the same browser may not.
+      const auto origin = req[http::field::origin];
+      if (!origin.empty() && origin != "http://" + std::string(req[http::field::host])) {
+        return Reply(Text(req, http::status::forbidden,
+                          "WebSocket from another origin refused: open the page from this server\n"));
+      }
+      stream_.expires_never();
+      auto session = std::make_shared<WebSession>(server_, stream_.release_socket(), peer_);
+      server_->web_sessions.insert(session);  // the connection is the WebSession's now
+      handed_over_ = true;
+      session->Start(std::move(req));
+      return;
+    }
+    if (req.method() != http::verb::get && req.method() != http::verb::head) {
+      return Reply(Text(req, http::status::method_not_allowed, "GET only\n"));
+    }
+    std::string target(req.target().substr(0, req.target().find('?')));
+    if (target == "/") target = "/index.html";
+    if (target.empty() || target.front() != '/' || target.find("..") != std::string::npos ||
+        target.find('\0') != std::string::npos || target.find('\\') != std::string::npos) {
+      return Reply(Text(req, http::status::bad_request, "bad path\n"));
+    }
+    const std::string root = server_->options.web_root;
+    const std::string path = root + target;
+    beast::error_code ec;
+    http::file_body::value_type body;
+    if (!root.empty()) body.open(path.c_str(), beast::file_mode::scan, ec);
+    if (root.empty() || ec) {
+      if (target == "/index.html") {
+        return Reply(Text(req, http::status::ok, kNotBuiltPage, "text/html; charset=utf-8"));
+      }
+      return Reply(Text(req, http::status::not_found, "not found\n"));
+    }
+    const auto size = body.size();
+    http::response<http::file_body> res{std::piecewise_construct, std::make_tuple(std::move(body)),
+                                        std::make_tuple(http::status::ok, req.version())};
+    res.set(http::field::server, "diffctl");
+    res.set(http::field::content_type, std::string(MimeType(path)));
+    res.set(http::field::cache_control, "no-cache");
+    res.content_length(size);
+    res.keep_alive(req.keep_alive());
+    if (req.method() == http::verb::head) {
+      http::response<http::empty_body> head{http::status::ok, req.version()};
+      head.set(http::field::content_type, std::string(MimeType(path)));
+      head.content_length(size);
+      head.keep_alive(req.keep_alive());
+      return Reply(std::move(head));
+    }
+    Reply(std::move(res));
+  }
+
+  static http::response<http::string_body> Text(const http::request<http::string_body>& req,
+                                                http::status status, std::string body,
+                                                std::string_view type = "text/plain; charset=utf-8") {
+    http::response<http::string_body> res{status, req.version()};
+    res.set(http::field::server, "diffctl");
+    res.set(http::field::content_type, std::string(type));
+    res.keep_alive(req.keep_alive());
+    res.body() = std::move(body);
+    res.prepare_payload();
+    return res;
+  }
+
+  template <class Body>
+  void Reply(http::response<Body>&& res) {
+    auto sp = std::make_shared<http::response<Body>>(std::move(res));
+    auto self = shared_from_this();
+    http::async_write(stream_, *sp, [this, self, sp](beast::error_code ec, std::size_t) {
+      if (ec || !sp->keep_alive()) {
+        beast::error_code e;
+        stream_.socket().shutdown(tcp::socket::shutdown_send, e);
+        Done();
+        return;
+      }
+      Read();
+    });
+  }
+
+  void Done() {
+    if (done_ || handed_over_) return;
+    done_ = true;
+    server_->counters.open.fetch_sub(1, std::memory_order_relaxed);
+    beast::error_code ec;
+    stream_.socket().close(ec);
+  }
+
+  Impl* server_;
+  beast::tcp_stream stream_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  std::string peer_;
+  bool handed_over_ = false, done_ = false;
+};
+
+void CommandServer::Impl::AcceptHttp() {
+  http_acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
+    if (!http_acceptor.is_open()) return;
+    if (!ec) {
+      counters.connections.fetch_add(1, std::memory_order_relaxed);
+      counters.open.fetch_add(1, std::memory_order_relaxed);
+      if (Refusing(tcp_sessions.size() + web_sessions.size() + 1)) {
+        counters.refused.fetch_add(1, std::memory_order_relaxed);
+        counters.open.fetch_sub(1, std::memory_order_relaxed);
+        beast::error_code e;
+        socket.close(e);
+      } else {
+        std::make_shared<HttpSession>(this, std::move(socket))->Start();
+      }
+    }
+    AcceptHttp();
+  });
+}
+
+void CommandServer::Impl::CloseWebSessions() {
+  const auto open = web_sessions;  // Close erases
+  for (const auto& s : open) s->Close();
+}
+
+// ------------------------------------------------------------ telemetry ----
+
+std::string CommandServer::Impl::HelloMessage() const {
+  nlohmann::ordered_json j;
+  j["type"] = "hello";
+  j["version"] = 1;
+  j["source"] = options.source;
+  j["field"] = {{"x_min", params.field.x_min_m},
+                {"x_max", params.field.x_max_m},
+                {"y_min", params.field.y_min_m},
+                {"y_max", params.field.y_max_m}};
+  j["robot"] = {{"track_width", params.robot.track_width_m},
+                {"wheel_radius", params.robot.wheel_radius_m},
+                {"length", 1.07 * params.robot.track_width_m}};
+  j["controller_period"] = params.controller.period_s;
+  j["telemetry_rate"] = options.telemetry_rate_hz;
+  j["simulated"] = true;
+  j["requires_token"] = !options.token.empty();
+  return Dump(j);
+}
+
+std::string CommandServer::Impl::SceneMessage(const LiveStatus& s) const {
+  nlohmann::ordered_json j;
+  j["type"] = "scene";
+  j["version"] = s.command_id * 1'000'000 + s.virtual_points_version % 1'000'000;
+  nlohmann::ordered_json vp = nlohmann::ordered_json::array();
+  for (int i = 0; i < s.num_virtual_points; ++i) vp.push_back(Pose(s.virtual_points[i]));
+  j["virtual_points"] = vp;
+  // What is running: the last command applied, from the script or a client.
+  const Command* command = nullptr;
+  std::span<const Waypoint> points;
+  if (s.last_from_port) {
+    for (const SubmittedCommand& c : submitted) {
+      if (c.seq == s.last_port_command) {
+        command = &c.command;
+        points = c.points;
+      }
+    }
+  } else if (port != nullptr && s.last_script_command >= 0 &&
+             s.last_script_command < static_cast<std::int64_t>(port->ScriptCommands().size())) {
+    command = &port->ScriptCommands()[static_cast<std::size_t>(s.last_script_command)].command;
+    points = command->points;
+  }
+  nlohmann::ordered_json targets = nlohmann::ordered_json::array();
+  nlohmann::ordered_json path = nlohmann::ordered_json::array();
+  auto target = [](const Waypoint& w) {
+    return nlohmann::ordered_json{w.x_m, w.y_m, w.has_heading ? nlohmann::ordered_json(w.h_rad) : nullptr};
+  };
+  if (command != nullptr && s.mode != MotionMode::kHalted && s.mode != MotionMode::kIdle) {
+    if (command->type == CommandType::kSetPoint) targets.push_back(target(command->target));
+    if (command->type == CommandType::kSetTrajectory) {
+      for (const Waypoint& w : points) targets.push_back(target(w));
+    }
+    if (command->type == CommandType::kFollowPath && !points.empty()) {
+      const std::size_t step = (points.size() + kMaxScenePath - 1) / kMaxScenePath;
+      for (std::size_t i = 0; i < points.size(); i += step) path.push_back({points[i].x_m, points[i].y_m});
+      if ((points.size() - 1) % step != 0) path.push_back({points.back().x_m, points.back().y_m});
+      targets.push_back(target(points.back()));
+    }
+  }
+  j["targets"] = targets;
+  j["path"] = path;
+  return Dump(j);
+}
+
+void CommandServer::Impl::StartTelemetry() {
+  const double rate = std::clamp(options.telemetry_rate_hz, 0.1, 1000.0);
+  telemetry_timer.expires_after(std::chrono::duration_cast<SteadyClock::duration>(
+      std::chrono::duration<double>(1.0 / rate)));
+  telemetry_timer.async_wait([this](beast::error_code ec) {
+    if (ec) return;
+    TelemetryTick();
+    StartTelemetry();
+  });
+}
+
+// Frames are built here, on the server's thread, from the snapshot the
+// control task publishes every cycle (never on the control task).
+void CommandServer::Impl::TelemetryTick() {
+  if (port == nullptr || web_sessions.empty()) return;
+  const LiveStatus& s = port->ReadStatus();
+  if (s.cycles == 0) return;  // nothing to show before the first control cycle
+  const SteadyClock::time_point now = SteadyClock::now();
+  const bool command_changed = s.command_id != scene_command_id;
+  if (command_changed || (s.virtual_points_version != scene_points_version &&
+                          now - last_scene_sent >= std::chrono::milliseconds(200))) {
+    scene = SceneMessage(s);
+    scene_command_id = s.command_id;
+    scene_points_version = s.virtual_points_version;
+    last_scene_sent = now;
+    for (const auto& w : web_sessions) w->SendScene(scene);
+  }
+  nlohmann::ordered_json j;
+  j["t"] = s.t_s;
+  j["pose"] = Pose(s.estimate);
+  j["cov"] = s.covariance;
+  if (s.has_truth) j["truth"] = Pose(s.truth);
+  j["ref"] = Pose(s.ref);
+  j["error"] = {s.error.x, s.error.y, s.error.h};
+  j["vel"] = {{"ref", {s.reference.v, s.reference.w}},
+              {"des", {s.desired.v, s.desired.w}},
+              {"meas", {s.measured.v, s.measured.w}}};
+  j["duty"] = {s.duty_pct.left, s.duty_pct.right};
+  j["theta"] = s.theta;
+  j["mode"] = MotionModeName(s.mode);
+  j["reason"] = s.mode == MotionMode::kHalted ? nlohmann::ordered_json(HaltReasonName(s.halt_reason))
+                                              : nlohmann::ordered_json(nullptr);
+  j["vision"] = s.vision ? 1 : 0;
+  if (frames_built++ % kTimingEvery == 0) {
+    nlohmann::ordered_json timing;
+    for (NodeTask t : kNodeTasks) {
+      const TaskStats& st = port->Stats(t);
+      timing[NodeTaskName(t)] = {{"runs", st.activations.value()},
+                                 {"overruns", st.overruns.value()},
+                                 {"wake_p99_us", st.wake_latency.Percentile(0.99) * 1e-3},
+                                 {"exec_p99_us", st.execution.Percentile(0.99) * 1e-3},
+                                 {"exec_max_us", st.execution.max_ns() * 1e-3}};
+    }
+    j["timing"] = timing;
+  }
+  std::string body = Dump(j);
+  body.erase(0, 1);  // "{" : SendFrame puts type, seq and dropped first
+  for (const auto& w : web_sessions) w->SendFrame(body);
+}
+
+}  // namespace diffctl
