@@ -15,7 +15,9 @@
 #include <CLI/CLI.hpp>
 
 #include "config/scenario.h"
+#include "apps/report.h"
 #include "apps/rt_bench.h"
+#include "apps/replay.h"
 #include "apps/send.h"
 #include "apps/run.h"
 #include "apps/tune.h"
@@ -233,6 +235,41 @@ int main(int argc, char** argv) {
   send->allow_extras(false);
   send->positionals_at_end(false);
 
+  diffctl::ReportCliOptions report_options;
+  CLI::App* report = app.add_subcommand(
+      "report", "Write one self-contained HTML page of plots of a log (and of its summary: "
+                "--summary, or X.json beside X.csv); docs/report.md.");
+  report->add_option("log", report_options.log_path, "Log (CSV, docs/log.md)")->required();
+  report->add_option("-o,--output", report_options.output_path, "The page to write (HTML)")
+      ->required();
+  report->add_option("--title", report_options.title, "Title (default: from the log's name)");
+  report->add_option("--summary", report_options.summary_path,
+                     "Summary JSON of `diffctl sim --summary` or `diffctl run` (default: the "
+                     "log's companion X.json when it exists)");
+  report->add_flag("--no-summary", report_options.no_summary, "Ignore the companion summary");
+  report->add_flag("-q,--quiet", report_options.quiet, "No line about the page on stderr");
+
+  diffctl::ReplayOptions replay_options;
+  CLI::App* replay = app.add_subcommand(
+      "replay", "Serve the web page driven by a recorded log (docs/telemetry.md): a timeline to seek, "
+                "pause and change the speed; Ctrl-C stops.");
+  replay->add_option("log", replay_options.log_path, "The log (CSV, from sim --log or run --log)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  replay->add_option("--config", replay_options.config_path,
+                     "The robot's config, for the field and the robot's size (default: built-in)")
+      ->check(CLI::ExistingFile);
+  replay->add_option("--http", replay_options.http, "Address HOST:PORT (default 127.0.0.1:8080; 0: any free port)");
+  replay->add_option("--web-root", replay_options.web_root, "Directory of the page's files (default: web/dist)");
+  replay->add_option("--token", replay_options.token, "Token the page must send first");
+  replay->add_option("--token-file", replay_options.token_file, "File whose first line is the token")
+      ->check(CLI::ExistingFile);
+  replay->add_option("--speed", replay_options.speed, "Playback speed at the start (0 paused; default 1)")
+      ->check(CLI::Range(0.0, 100.0));
+  replay->add_flag("--loop", replay_options.loop, "Start again at the end");
+  replay->add_option("--duration", replay_options.duration_s, "Stop after S seconds (default: Ctrl-C)")
+      ->check(CLI::Range(0.0, 1e7));
+
   std::string check_path;
   CLI::App* check =
       app.add_subcommand("check", "Validate a config or scenario file and report the first error.");
@@ -250,6 +287,8 @@ int main(int argc, char** argv) {
   try {
     if (tune->parsed()) return diffctl::RunTune(tune_options);
     if (send->parsed()) return diffctl::RunSend(send_options);
+    if (replay->parsed()) return diffctl::RunReplay(replay_options);
+    if (report->parsed()) return diffctl::RunReport(report_options);
     if (run->parsed()) return diffctl::RunRealtime(run_options);
     if (rt_bench->parsed()) {
       rt_options.lock_memory = !no_mlock;

@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdio>
 #include <future>
+#include <pthread.h>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -225,6 +226,21 @@ HandleResult CommandServer::Impl::Handle(ClientState& client, std::string_view l
     return {EncodeError("the controller is not running (starting or stopping)", p.id_json)};
   }
   if (p.request.kind == RequestKind::kStatus) return {EncodeObject(StatusBody(), p.id_json)};
+  const bool replay = options.source == "replay";
+  if (p.request.kind == RequestKind::kReplaySeek || p.request.kind == RequestKind::kReplaySpeed) {
+    const bool seek = p.request.kind == RequestKind::kReplaySeek;
+    if (!replay || !(seek ? port->ReplaySeek(p.request.value) : port->ReplaySpeed(p.request.value))) {
+      return {EncodeError(std::string(seek ? "replay_seek" : "replay_speed") +
+                              ": only a replay (diffctl replay LOG.csv) plays back",
+                          p.id_json)};
+    }
+    return {EncodeOk(p.id_json)};
+  }
+  if (replay) {
+    return {EncodeError("this is a replay of " + options.replay_file +
+                            ": it takes replay_seek, replay_speed and status, not motion commands",
+                        p.id_json)};
+  }
   if (p.request.command.type == CommandType::kHalt) {
     port->Halt(arrival_ns);
     return {EncodeOk(p.id_json)};
@@ -458,7 +474,10 @@ void CommandServer::Start() {
     s.StartTelemetry();
   }
   s.running = true;
-  s.thread = std::thread([&s] { s.io.run(); });
+  s.thread = std::thread([&s] {
+    pthread_setname_np(pthread_self(), "diffctl-server");  // for top -H and the benchmarks
+    s.io.run();
+  });
 }
 
 void CommandServer::Stop() {

@@ -58,6 +58,11 @@ struct ServerOptions {
   std::string web_root;        // the page's files (web/dist); missing: a page that says how to build it
   double telemetry_rate_hz = 30.0;
   std::string source = "run";  // hello.source: run or replay
+  bool simulated = true;       // hello.simulated: the frames carry a true pose
+  // A replay's hello.replay: {t_start, t_end, file}.
+  double replay_t_start = 0.0, replay_t_end = 0.0;
+  std::string replay_file;
+  double replay_speed = 1.0;  // at the start
   std::string token;  // empty: no authentication (loopback only)
   ServerParams limits;
   int auth_failures_per_minute = 10;

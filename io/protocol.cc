@@ -60,7 +60,7 @@ struct CommandSpec {
   std::size_t field_count;
 };
 
-constexpr std::array<CommandSpec, 8> kCommands = {{
+constexpr std::array<CommandSpec, 10> kCommands = {{
     {"set_velocity",
      RequestKind::kMotion,
      CommandType::kSetVelocity,
@@ -96,6 +96,12 @@ constexpr std::array<CommandSpec, 8> kCommands = {{
     {"halt", RequestKind::kMotion, CommandType::kHalt, {}, 0},
     {"status", RequestKind::kStatus, CommandType::kHalt, {}, 0},
     {"auth", RequestKind::kAuth, CommandType::kHalt, {{{"token", true, FieldType::kToken, ""}}}, 1},
+    {"replay_seek", RequestKind::kReplaySeek, CommandType::kHalt, {{{"t", true, FieldType::kNumber, "s"}}}, 1},
+    {"replay_speed",
+     RequestKind::kReplaySpeed,
+     CommandType::kHalt,
+     {{{"speed", true, FieldType::kNumber, ""}}},
+     1},
 }};
 
 const CommandSpec* FindCommand(std::string_view name) {
@@ -599,6 +605,12 @@ std::string ReadId(const Json::object_t& object, const CommandSpec* spec, std::s
   return {};
 }
 
+static std::string ReplaySpeedError(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return std::string("replay_speed: speed = ") + buf + " is outside [0, 100] (0 pauses)";
+}
+
 // Steps 3 and 4 on a parsed object.
 void ReadRequest(const Json::object_t& object, const Params& params, ParseResult* result) {
   const auto cmd = object.find("cmd");
@@ -640,6 +652,16 @@ void ReadRequest(const Json::object_t& object, const Params& params, ParseResult
       break;
     case RequestKind::kAuth:
       ok = read.Token(f[0], &request.token);
+      break;
+    case RequestKind::kReplaySeek:
+      ok = read.Number(f[0], &request.value);
+      break;
+    case RequestKind::kReplaySpeed:
+      ok = read.Number(f[0], &request.value);
+      if (ok && !(request.value >= 0.0 && request.value <= 100.0)) {
+        result->error = ReplaySpeedError(request.value);
+        return;
+      }
       break;
     case RequestKind::kMotion:
       switch (c.type) {

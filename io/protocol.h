@@ -27,6 +27,8 @@ enum class RequestKind {
   kMotion,  // set_velocity, set_angular_velocity, set_point, set_trajectory, follow_path, halt
   kStatus,  // status
   kAuth,    // auth: {"cmd": "auth", "token": "..."}
+  kReplaySeek,   // replay_seek: {"t": s} (a replay server only)
+  kReplaySpeed,  // replay_speed: {"speed": ×, 0..100; 0 pauses} (a replay server only)
 };
 
 /// A validated request.
@@ -39,6 +41,7 @@ struct Request {
   Command command;
   std::vector<Waypoint> points;  // set_trajectory, follow_path
   std::string token;             // kAuth
+  double value = 0.0;            // kReplaySeek: t [s]; kReplaySpeed: speed
 };
 
 /// The outcome of parsing one line.

@@ -383,10 +383,17 @@ std::string CommandServer::Impl::HelloMessage() const {
   j["robot"] = {{"track_width", params.robot.track_width_m},
                 {"wheel_radius", params.robot.wheel_radius_m},
                 {"length", 1.07 * params.robot.track_width_m}};
+  j["limits"] = {{"v_max", params.limits.v_max_mps}, {"w_max", params.limits.w_max_radps}};
   j["controller_period"] = params.controller.period_s;
   j["telemetry_rate"] = options.telemetry_rate_hz;
-  j["simulated"] = true;
+  j["simulated"] = options.simulated;
   j["requires_token"] = !options.token.empty();
+  if (options.source == "replay") {
+    j["replay"] = {{"t_start", options.replay_t_start},
+                   {"t_end", options.replay_t_end},
+                   {"file", options.replay_file},
+                   {"speed", options.replay_speed}};
+  }
   return Dump(j);
 }
 
@@ -463,6 +470,7 @@ void CommandServer::Impl::TelemetryTick() {
   }
   nlohmann::ordered_json j;
   j["t"] = s.t_s;
+  if (s.published_ns > 0) j["published_ns"] = s.published_ns;
   j["pose"] = Pose(s.estimate);
   j["cov"] = s.covariance;
   if (s.has_truth) j["truth"] = Pose(s.truth);

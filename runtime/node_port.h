@@ -22,6 +22,7 @@ namespace diffctl {
 /// What `status` shows, published by the control task every cycle.
 struct LiveStatus {
   double t_s = 0.0;  // since the node started
+  std::int64_t published_ns = 0;  // CLOCK_MONOTONIC when the control task published it
   Pose2 estimate;
   std::array<double, 6> covariance{};
   Pose2 truth;  // the simulated robot's
@@ -84,6 +85,9 @@ class NodePort {
   virtual std::span<const TimedCommand> ScriptCommands() const = 0;
   /// The robot and controller's parameters, the field.
   virtual const Params& params() const = 0;
+  /// A replay's playback (io/replay.h); a live node refuses (false).
+  virtual bool ReplaySeek(double /*t_s*/) { return false; }
+  virtual bool ReplaySpeed(double /*speed*/) { return false; }
 };
 
 }  // namespace diffctl

@@ -281,6 +281,7 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
     live.commands_discarded = discarded;
     live.watchdog_stops = cycle.counters().watchdog_stops;
     live.last_rejection = cycle.last_rejection();
+    live.published_ns = clock.NowNs();
     shared->live.Publish();
     if (hooks != nullptr && hooks->after_cycle) hooks->after_cycle(cycles);
   };

@@ -109,6 +109,15 @@ check "run's summary counts the clients' commands" "awk '/\"commands_from_server
 check "send: no server exits 2 and says so" "[ $? -eq 2 ] && grep -q 'cannot connect to 127.0.0.1:1' '$tmp/bad'"
 "$bin" run --duration 1 --listen 0.0.0.0:0 --no-http -q > "$tmp/out" 2>&1
 check "run off loopback without a token is refused" "[ $? -ne 0 ] && grep -q 'needs --token' '$tmp/out'"
+# diffctl replay of a short lockstep log.
+"$bin" sim scenarios/demo/square_trajectory.yaml --log "$tmp/f8.csv" -q > /dev/null 2>&1
+"$bin" replay "$tmp/f8.csv" --http 127.0.0.1:0 --duration 0.5 > "$tmp/rp" 2> "$tmp/rperr"
+check "replay serves a log and stops" "[ $? -eq 0 ] && grep -q 'replaying' '$tmp/rperr' && grep -q 'frames sent' '$tmp/rp'"
+"$bin" replay /nonexistent.csv > "$tmp/out" 2>&1
+check "replay of a missing log exits non-zero" "[ $? -ne 0 ]"
+printf 't,x\n1,2\n0,3\n' > "$tmp/bad.csv"
+"$bin" replay "$tmp/bad.csv" --http 127.0.0.1:0 --duration 0.2 > "$tmp/out" 2>&1
+check "replay of a malformed log names the line" "[ $? -ne 0 ] && grep -q 'bad.csv:3' '$tmp/out'"
 "$bin" sim /nonexistent.yaml > "$tmp/out" 2>&1
 check "missing file exits non-zero" "[ $? -ne 0 ]"
 

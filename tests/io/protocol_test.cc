@@ -366,7 +366,7 @@ TEST(ParseRequestTest, DuplicateFields) {
 
 const char kCommandList[] =
     "set_velocity, set_angular_velocity, set_point, set_trajectory, follow_path, halt, status, "
-    "auth";
+    "auth, replay_seek, replay_speed";
 
 TEST(ParseRequestTest, Cmd) {
   EXPECT_EQ(

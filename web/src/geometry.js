@@ -80,9 +80,10 @@ function place(px, py, c, s, x, y) {
 }
 
 /**
- * The robot drawn to scale at pose [x, y, h]: body rectangle (length along the
- * heading × track width), the two wheels (diameter 2·wheel_radius, centred at
- * ±track/2), and the heading arrow (centre to a bit beyond the front).
+ * The robot drawn to scale at pose [x, y, h]: the body rectangle (length
+ * along the heading × the track width less the wheels), the two wheels
+ * (2·wheel_radius long, centred at ±track/2), and the heading arrow (from
+ * the centre to a bit short of the front).
  * All polygons in world coordinates, counter-clockwise.
  */
 export function robotOutline(pose, robot) {
@@ -101,7 +102,8 @@ export function robotOutline(pose, robot) {
     ].map(([x, y]) => place(px, py, c, s, x, y));
   const wheelW = Math.max(0.18 * W, 0.004);
   return {
-    body: rect(0, 0, L / 2, W / 2),
+    // The body between the wheels; the wheels centred on the track.
+    body: rect(0, 0, L / 2, (W - 1.2 * wheelW) / 2),
     wheels: [rect(0, W / 2, r, wheelW / 2), rect(0, -W / 2, r, wheelW / 2)],
     arrow: [place(px, py, c, s, 0, 0), place(px, py, c, s, 0.85 * L, 0)],
     arrowHead: [

@@ -56,7 +56,7 @@ export class FieldInput {
     const p = this.local(e);
     const dy = e.deltaMode === 1 ? e.deltaY * 16 : e.deltaMode === 2 ? e.deltaY * 400 : e.deltaY;
     this.view.zoomAbout(p.x, p.y, Math.exp(-dy * 0.0015));
-    this.h.onViewChange();
+    this.h.onViewChange(true);
   }
 
   down(e) {
@@ -105,11 +105,11 @@ export class FieldInput {
       this.view.pan(cx - this.pinch.cx, cy - this.pinch.cy);
       if (this.pinch.d > 0 && d > 0) this.view.zoomAbout(cx, cy, d / this.pinch.d);
       this.pinch = { cx, cy, d };
-      this.h.onViewChange();
+      this.h.onViewChange(true);
     } else if (this.mode === "pan") {
       this.view.pan(p.x - this.start.last.x, p.y - this.start.last.y);
       this.start.last = p;
-      this.h.onViewChange();
+      this.h.onViewChange(true);
     } else if (this.mode === "point") {
       const dist = Math.hypot(p.x - this.start.x, p.y - this.start.y);
       this.start.far = Math.max(this.start.far, dist);

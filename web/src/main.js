@@ -12,7 +12,6 @@ import { Connection, wsUrlFor, tokenFromHash } from "./connection.js";
 import * as P from "./protocol.js";
 
 const $ = (id) => document.getElementById(id);
-const MOTION = new Set(["set_point", "set_velocity", "set_angular_velocity", "set_trajectory", "follow_path"]);
 const KEEPALIVE_MS = 60000; // a status now and then, so that an idle timeout never closes a watching page
 
 const store = new Store();
@@ -38,22 +37,33 @@ const conn_ = {
   needsToken: false,
   token: tokenFromHash(location.hash),
   lastSentAt: 0,
-  retryInMs: null,
 };
 let lastReply = null;
 const replies = []; // the last 50
 let viewDirty = true;
-let fitted = false;
-let continuous = false;
-let cursor = null;
+let userMovedView = false; // zoomed or panned since the last fit: keep the view on resize
+let benchRunning = false;
 let lastStatus = null;
 
 // ---------------------------------------------------------------- toasts
 
 function toast(kind, title, text, ms = kind === "error" ? 9000 : 3500) {
   const box = $("toasts");
+  // The same message again (a velocity pad renewing a refused command): count it.
+  for (const el of box.children) {
+    if (el.dataset.key === `${kind}|${title}|${text}`) {
+      const n = Number(el.dataset.count) + 1;
+      el.dataset.count = String(n);
+      el.querySelector("b").textContent = `${title}  ×${n}`;
+      clearTimeout(Number(el.dataset.timer));
+      el.dataset.timer = String(setTimeout(() => el.remove(), ms));
+      return;
+    }
+  }
   while (box.children.length >= 5) box.firstChild.remove();
   const el = document.createElement("div");
+  el.dataset.key = `${kind}|${title}|${text}`;
+  el.dataset.count = "1";
   el.className = `toast ${kind}`;
   const b = document.createElement("b");
   b.textContent = title;
@@ -63,7 +73,7 @@ function toast(kind, title, text, ms = kind === "error" ? 9000 : 3500) {
   x.onclick = () => el.remove();
   el.append(b, document.createTextNode(text), x);
   box.appendChild(el);
-  setTimeout(() => el.remove(), ms);
+  el.dataset.timer = String(setTimeout(() => el.remove(), ms));
 }
 
 function statusMessage(text) {
@@ -82,8 +92,10 @@ function isReplay() {
 
 /** Send a request with a fresh id. quiet: no "ok" message (velocity renewals). */
 function send(req, { quiet = false, kind = "user" } = {}) {
-  if (conn_.state !== "open" || (kind !== "auth" && conn_.needsToken && !conn_.authed)) {
-    if (!quiet || req.cmd === "halt") toast("error", `${req.cmd} not sent`, conn_.state === "open" ? "not authenticated yet (the server requires a token)" : "not connected to the server");
+  // Nothing before the hello (it says whether auth must come first), nothing but auth before auth.
+  if (conn_.state !== "open" || !conn_.hello || (kind !== "auth" && conn_.needsToken && !conn_.authed)) {
+    const why = conn_.state !== "open" ? "not connected to the server" : !conn_.hello ? "waiting for the server's hello" : "not authenticated yet (the server requires a token)";
+    if (!quiet || req.cmd === "halt") toast("error", `${req.cmd} not sent`, why);
     return null;
   }
   const { id, text } = tracker.prepare(req, { quiet, kind });
@@ -104,7 +116,8 @@ function send(req, { quiet = false, kind = "user" } = {}) {
 function onReply(reply) {
   const { request, reply: r } = tracker.match(reply);
   const cmd = request?.req.cmd ?? null;
-  lastReply = { id: r.id, cmd, ok: r.ok, error: r.error ?? null, reply: r.raw, at: performance.now() };
+  const shown = request ? (cmd === "auth" ? { cmd: "auth", token: "(hidden)" } : request.req) : null;
+  lastReply = { id: r.id, cmd, ok: r.ok, error: r.error ?? null, request: shown, reply: r.raw, at: performance.now() };
   replies.push(lastReply);
   if (replies.length > 50) replies.shift();
   if (!request) {
@@ -149,8 +162,6 @@ setInterval(() => {
 const conn = new Connection(wsUrlFor(location.href), {
   onState(state, info) {
     conn_.state = state;
-    if (info.retryInMs !== undefined) conn_.retryInMs = info.retryInMs;
-    if (state === "connecting") conn_.retryInMs = null;
     updateStatus();
   },
   onOpen() {
@@ -184,12 +195,11 @@ const conn = new Connection(wsUrlFor(location.href), {
         updateStatus();
     }
   },
-  onClose(ev) {
+  onClose() {
     conn_.hello = false;
     pad.cancel();
     const lost = tracker.drain().filter((e) => e.meta.kind !== "background");
     if (lost.length) toast("error", "connection closed", `no reply to ${lost.map((e) => `${e.req.cmd} (id ${e.id})`).join(", ")}`);
-    if (ev.code === 1008 || (conn_.needsToken && !conn_.authed)) conn_.token = null;
   },
 });
 
@@ -197,10 +207,7 @@ function onHello(h) {
   store.setHello(h);
   conn_.hello = true;
   conn.healthy();
-  if (!fitted) {
-    fitView();
-    fitted = true;
-  }
+  if (!userMovedView) fitView(); // the field may differ from the default
   viewDirty = true;
   $("source-badge").textContent = h.source;
   $("source-badge").className = `badge ${h.source}`;
@@ -280,11 +287,11 @@ const input = new FieldInput(canvas, view, ui, {
     send(P.followPath(res.points, v));
   },
   onHalt: doHalt,
-  onViewChange() {
+  onViewChange(moved) {
+    if (moved) userMovedView = true;
     viewDirty = true;
   },
   onCursor(p) {
-    cursor = p;
     $("st-cursor").textContent = p ? `cursor ${p.x.toFixed(3)}, ${p.y.toFixed(3)} m` : "";
   },
   onKey(k) {
@@ -313,6 +320,15 @@ const pad = new VelocityPad($("pad"), {
   },
 });
 
+// Leaving the page while driving with the pad: stop (timers slow down in a hidden tab).
+function releasePad() {
+  if (pad.active) pad.up(null);
+}
+window.addEventListener("blur", releasePad);
+document.addEventListener("visibilitychange", () => {
+  if (document.hidden) releasePad();
+});
+
 function setTool(t) {
   if (!canCommand()) t = "point";
   ui.tool = t;
@@ -328,6 +344,7 @@ function fitView() {
   const f = fieldOf();
   renderer.resize();
   view.fit(f.x_min, f.x_max, f.y_min, f.y_max, renderer.w, renderer.h, 28);
+  userMovedView = false;
   viewDirty = true;
 }
 
@@ -428,9 +445,11 @@ function updateStatus() {
   let label = conn_.state;
   if (conn_.state === "open" && !conn_.hello) label = "open, waiting for hello";
   else if (conn_.state === "open" && conn_.needsToken && !conn_.authed) label = "open, token required";
-  else if (conn_.state === "closed" && conn_.retryInMs !== null) label = `closed, retry in ${(conn_.retryInMs / 1000).toFixed(1)} s`;
+  const retryS = conn.nextRetryAt ? Math.max(0, (conn.nextRetryAt - Date.now()) / 1000) : null;
+  if (conn_.state === "closed" && retryS !== null) label = `closed, retry in ${retryS.toFixed(1)} s`;
   c.className = `st conn-${conn_.state}`;
   c.querySelector("b").textContent = label;
+  $("st-source").textContent = store.hello ? (store.hello.simulated ? `${store.hello.source} (simulated)` : store.hello.source) : "—";
   const f = store.lastFrame;
   $("st-t").textContent = f ? `${f.t.toFixed(2)} s` : "—";
   const m = $("st-mode");
@@ -458,7 +477,7 @@ function updateStatus() {
     banner.innerHTML = "";
     banner.append(document.createTextNode(conn_.state === "open" ? (conn_.hello ? "Token required" : "Waiting for hello…") : conn_.state === "connecting" ? "Connecting…" : "Not connected"));
     const sm = document.createElement("small");
-    sm.textContent = `${conn.url}${conn_.retryInMs !== null && conn_.state === "closed" ? ` · retry in ${(conn_.retryInMs / 1000).toFixed(1)} s` : ""}`;
+    sm.textContent = `${conn.url}${retryS !== null && conn_.state === "closed" ? ` · retry in ${retryS.toFixed(1)} s` : ""}`;
     banner.append(sm);
   } else banner.hidden = true;
 }
@@ -470,14 +489,15 @@ let lastVersion = -1;
 const fpsMeter = { frames: 0, since: performance.now(), fps: 0 };
 new ResizeObserver(() => {
   if (renderer.resize()) {
-    if (!fitted || !store.hello) fitView();
+    if (!userMovedView) fitView();
     viewDirty = true;
   }
 }).observe(canvas);
 
 function frame(now) {
   requestAnimationFrame(frame);
-  if (continuous || viewDirty || store.version !== lastVersion) {
+  if (benchRunning) return; // the benchmark draws itself
+  if (viewDirty || store.version !== lastVersion) {
     lastVersion = store.version;
     viewDirty = false;
     renderer.draw();
@@ -497,28 +517,37 @@ function copy(o) {
   return o === null || o === undefined ? null : Object.freeze(structuredClone(o));
 }
 
-/** Render benchmark: fill the trails with n points and render continuously for ms. */
-async function bench({ points = 10000, ms = 3000, allTrails = true } = {}) {
+/**
+ * Render benchmark: fill the trails with `points` points each (the estimate
+ * only, or all three) and render for `ms`, drawing every animation frame.
+ * full: redraw the whole trail layer every frame (the worst case: what a pan
+ * or a zoom costs); otherwise the steady state of a live run, the trails
+ * growing by a few dots a frame.
+ */
+async function bench({ points = 10000, ms = 3000, allTrails = true, full = false } = {}) {
   const f = fieldOf();
-  const fill = (ring, phase) => {
-    ring.clear();
-    for (let i = 0; i < points; i++) {
-      const a = (i / points) * 40 * Math.PI + phase;
-      const r = 0.2 + (0.8 * i) / points;
-      ring.push(((f.x_max + f.x_min) / 2) + r * 2 * Math.cos(a), ((f.y_max + f.y_min) / 2) + r * 1.6 * Math.sin(a));
-    }
+  const cx = (f.x_max + f.x_min) / 2;
+  const cy = (f.y_max + f.y_min) / 2;
+  const at = (i, phase) => {
+    const a = (i / points) * 40 * Math.PI + phase;
+    const r = 0.2 + (0.8 * (i % points)) / points;
+    return [cx + r * 2 * Math.cos(a), cy + r * 1.6 * Math.sin(a)];
   };
-  fill(store.trail, 0);
-  if (allTrails) {
-    fill(store.truthTrail, 0.01);
-    fill(store.refTrail, -0.01);
+  const rings = allTrails ? [[store.trail, 0], [store.truthTrail, 0.01], [store.refTrail, -0.01]] : [[store.trail, 0]];
+  for (const [ring, phase] of rings) {
+    ring.clear();
+    for (let i = 0; i < points; i++) ring.push(...at(i, phase));
   }
   const times = [];
+  benchRunning = true;
+  renderer.forceFullTrails = full;
+  const fulls0 = renderer.trailFullDraws;
   const t0 = performance.now();
   let n = 0;
-  continuous = true;
   await new Promise((resolve) => {
     const step = (now) => {
+      // A live run adds about 5 dots a frame to each trail.
+      for (const [ring, phase] of rings) for (let k = 0; k < 5; k++) ring.push(...at(ring.total, phase));
       const a = performance.now();
       renderer.draw();
       times.push(performance.now() - a);
@@ -528,15 +557,19 @@ async function bench({ points = 10000, ms = 3000, allTrails = true } = {}) {
     };
     requestAnimationFrame(step);
   });
-  continuous = false;
   const elapsed = performance.now() - t0;
+  benchRunning = false;
+  renderer.forceFullTrails = false;
+  viewDirty = true;
   times.sort((a, b) => a - b);
   return {
     points,
-    trails: allTrails ? 3 : 1,
+    trails: rings.length,
+    full,
     seconds: elapsed / 1000,
     frames: n,
     fps: (n * 1000) / elapsed,
+    fullTrailRedraws: renderer.trailFullDraws - fulls0,
     drawMsMean: times.reduce((a, b) => a + b, 0) / times.length,
     drawMsP95: times[Math.floor(times.length * 0.95)],
     canvas: [renderer.w, renderer.h, renderer.dpr],

@@ -69,3 +69,20 @@ export function normaliser(ring, col) {
   }
   return 1;
 }
+
+/** A y range with padding and at least `span` wide, so that noise on a flat line does not fill the plot. */
+export function spanRange(span) {
+  return (u, min, max) => {
+    // ±0.55·span rather than ±0.5: a tick exactly on the edge would be cut in half.
+    if (min === null || max === null || !Number.isFinite(min) || !Number.isFinite(max)) return [-0.55 * span, 0.55 * span];
+    const pad = (max - min) * 0.08;
+    let lo = min - pad;
+    let hi = max + pad;
+    if (hi - lo < span) {
+      const c = (min + max) / 2;
+      lo = c - 0.55 * span;
+      hi = c + 0.55 * span;
+    }
+    return [lo, hi];
+  };
+}

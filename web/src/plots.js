@@ -3,7 +3,7 @@
 // or everything kept.
 
 import uPlot from "uplot";
-import { windowData, normaliser } from "./plotdata.js";
+import { windowData, normaliser, spanRange } from "./plotdata.js";
 
 const AXIS = {
   stroke: "#8a94a6",
@@ -33,6 +33,7 @@ export function plotDefs() {
       cols: [(s) => (i) => s.get("e_x", i) * 1000, (s) => (i) => s.get("e_y", i) * 1000, (s) => (i) => s.get("e_h", i) * RAD2DEG],
       series: [line("e_x mm", "#ff5c5c", { value: fix(1) }), line("e_y mm", "#4fc3f7", { value: fix(1) }), line("e_h °", "#ffd54a", { scale: "deg", value: fix(2) })],
       axes: [{ scale: "y", label: "mm" }, { scale: "deg", label: "°", side: 1, grid: { show: false } }],
+      minSpan: { y: 2, deg: 1 },
     },
     {
       id: "vel",
@@ -48,6 +49,7 @@ export function plotDefs() {
         line("ω des", "#ff80ab", { scale: "w", value: fix(2), show: false }),
       ],
       axes: [{ scale: "y", label: "m/s" }, { scale: "w", label: "rad/s", side: 1, grid: { show: false } }],
+      minSpan: { y: 0.1, w: 0.5 },
     },
     {
       id: "theta",
@@ -56,6 +58,7 @@ export function plotDefs() {
       normalise: ["th1", "th2", "th3", "th4"],
       series: [line("θ̂1", "#ff8a65"), line("θ̂2", "#4dd0e1"), line("θ̂3", "#aed581"), line("θ̂4", "#ba68c8")],
       axes: [{ scale: "y", label: "× θ̂(0)" }],
+      minSpan: { y: 0.1 },
     },
     {
       id: "duty",
@@ -64,6 +67,7 @@ export function plotDefs() {
       cols: ["duty_l", "duty_r"],
       series: [line("left %", "#ffb74d", { value: fix(1) }), line("right %", "#64b5f6", { value: fix(1) })],
       axes: [{ scale: "y", label: "%" }],
+      minSpan: {},
     },
     {
       id: "timing",
@@ -75,6 +79,7 @@ export function plotDefs() {
         line("exec p99 µs", "#4fc3f7", { points: { show: true, size: 4 }, spanGaps: true, value: fix(1) }),
       ],
       axes: [{ scale: "y", label: "µs" }],
+      minSpan: { y: 20 },
     },
   ];
 }
@@ -105,8 +110,8 @@ export class Plots {
     this.container.appendChild(box);
     const xr = { range: null };
     const scales = { x: { time: false, range: (u, min, max) => xr.range ?? [min, max] } };
-    for (const s of def.series) if (s.scale && !scales[s.scale]) scales[s.scale] = { auto: true };
-    if (def.id === "duty") scales.y = { range: (u, min, max) => [Math.min(-10, min), Math.max(10, max)] };
+    for (const [name, span] of Object.entries(def.minSpan)) scales[name] = { range: spanRange(span) };
+    if (def.id === "duty") scales.y = { range: (u, min, max) => [Math.min(-10, min ?? 0), Math.max(10, max ?? 0)] };
     const series = [{ label: "t s", value: (u, v) => (v === null || v === undefined ? "—" : v.toFixed(2)) }, ...def.series];
     if (def.normalise) {
       def.series.forEach((s, k) => {
@@ -130,12 +135,28 @@ export class Plots {
     };
     const empty = [[], ...def.series.map(() => [])];
     const u = new uPlot(opts, empty, box);
-    return { def, u, box, xr };
+    return { def, u, box, xr, height: opts.height };
   }
 
+  /** Width of the panel; heights shared so that all plots fit without scrolling when they can. */
   resize() {
     const w = Math.max(200, Math.floor(this.container.clientWidth - 16));
-    for (const p of this.plots) p.u.setSize({ width: w, height: 118 });
+    const avail = this.container.clientHeight - 10;
+    let overhead = 0;
+    for (const p of this.plots) overhead += p.box.offsetHeight - p.height + 6;
+    let h = Math.max(72, Math.min(180, Math.floor((avail - overhead) / this.plots.length)));
+    const apply = () => {
+      for (const p of this.plots) {
+        p.height = h;
+        p.u.setSize({ width: w, height: h });
+      }
+    };
+    apply();
+    const over = this.container.scrollHeight - this.container.clientHeight;
+    if (over > 0 && h > 72) {
+      h = Math.max(72, h - Math.ceil(over / this.plots.length));
+      apply();
+    }
   }
 
   setWindow(seconds) {
@@ -156,6 +177,10 @@ export class Plots {
     if (!force && key === this.lastKey) return;
     this.lastKey = key;
     const series = s.series;
+    if (!this.refitted && series.length > 0) {
+      this.refitted = true;
+      requestAnimationFrame(() => this.resize());
+    }
     if (series.generation !== this.normGen) {
       this.norms.clear();
       this.normGen = series.generation;
@@ -186,6 +211,11 @@ export class Plots {
       const data = windowData(ring, "t", cols, i0, i1, 600);
       p.xr.range = range;
       p.u.setData(data);
+      // Without the cursor on the plot, the legend shows the latest values.
+      if (p.u.cursor.left === undefined || p.u.cursor.left < 0) {
+        const n = data[0].length;
+        if (n) p.u.setLegend({ idx: n - 1 });
+      }
     }
   }
 }

@@ -5,6 +5,8 @@
 
 import { covarianceEllipse, robotOutline, niceStep } from "./geometry.js";
 
+export const DOTS_PER_PATH = 512;
+
 export const COLORS = {
   background: "#07090d",
   field: "#0e131a",
@@ -15,7 +17,7 @@ export const COLORS = {
   label: "#6f7d92",
   trail: "rgba(255,255,255,0.9)",
   truthTrail: "rgba(90,200,120,0.55)",
-  refTrail: "rgba(255,70,70,0.30)",
+  refTrail: "rgba(255,70,70,0.55)",
   virtualPoint: "#ff3b3b",
   ref: "#ff6b6b",
   target: "#ffb000",
@@ -43,6 +45,11 @@ export class Renderer {
     this.h = 0;
     this.staticLayer = document.createElement("canvas");
     this.staticKey = "";
+    this.trailLayer = document.createElement("canvas");
+    this.trailKey = "";
+    this.trailState = null; // per trail: generation, total drawn, rows overwritten at the last full draw
+    this.trailFullDraws = 0;
+    this.forceFullTrails = false; // the benchmark's worst case: every frame a full redraw
     this.draws = 0;
     this.lastDrawMs = 0;
   }
@@ -62,6 +69,9 @@ export class Renderer {
     this.staticLayer.width = this.canvas.width;
     this.staticLayer.height = this.canvas.height;
     this.staticKey = "";
+    this.trailLayer.width = this.canvas.width;
+    this.trailLayer.height = this.canvas.height;
+    this.trailKey = "";
     return true;
   }
 
@@ -160,6 +170,58 @@ export class Renderer {
     g.fillText("y [m]", o.x + 5, Math.max(a.y, 0) + 4);
   }
 
+  /** The trails drawn, bottom to top: past references, truth, estimate. */
+  trailList() {
+    const s = this.store;
+    const ui = this.ui;
+    const out = [];
+    if (ui.showRefTrail) out.push([s.refTrail, COLORS.refTrail, 2]);
+    if (ui.showTruth) out.push([s.truthTrail, COLORS.truthTrail, 2]);
+    out.push([s.trail, COLORS.trail, ui.trailDot]);
+    return out;
+  }
+
+  /**
+   * Bring the trail layer up to date: new dots are added on top; everything is
+   * redrawn when the view or the choice of trails changed, a trail was cleared,
+   * or more than 2 % of a full trail was overwritten (old dots must vanish).
+   */
+  updateTrails() {
+    const v = this.view;
+    const list = this.trailList();
+    const key = [v.scale, v.tx, v.ty, this.w, this.h, this.dpr, this.ui.trailDot, list.map((t) => t[1]).join("|")].join(",");
+    let full = this.forceFullTrails || key !== this.trailKey || !this.trailState;
+    if (!full) {
+      for (const [ring] of list) {
+        const st = this.trailState.get(ring);
+        const overwritten = ring.total - ring.length;
+        if (!st || st.generation !== ring.generation || overwritten - st.overwritten > 0.02 * ring.capacity) {
+          full = true;
+          break;
+        }
+      }
+    }
+    const g = this.trailLayer.getContext("2d");
+    g.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
+    if (full) {
+      this.trailKey = key;
+      this.trailState = new Map();
+      this.trailFullDraws++;
+      g.clearRect(0, 0, this.w, this.h);
+      for (const [ring, color, size] of list) {
+        this.dots(g, ring, color, size, 0);
+        this.trailState.set(ring, { generation: ring.generation, total: ring.total, overwritten: ring.total - ring.length });
+      }
+      return;
+    }
+    for (const [ring, color, size] of list) {
+      const st = this.trailState.get(ring);
+      const added = ring.total - st.total;
+      if (added > 0) this.dots(g, ring, color, size, Math.max(0, ring.length - added));
+      st.total = ring.total;
+    }
+  }
+
   /** One frame. */
   draw() {
     const t0 = performance.now();
@@ -178,10 +240,11 @@ export class Renderer {
     // follow_path points: a thin line through them.
     if (scene.path.length >= 2) this.polyline(scene.path, COLORS.path, 1.25);
 
-    // Trails: one path per trail per frame.
-    if (ui.showRefTrail) this.dots(s.refTrail, COLORS.refTrail, 1.6);
-    if (ui.showTruth) this.dots(s.truthTrail, COLORS.truthTrail, 1.6);
-    this.dots(s.trail, COLORS.trail, ui.trailDot);
+    // Trails: kept on a layer of their own, drawn incrementally.
+    this.updateTrails();
+    g.setTransform(1, 0, 0, 1, 0, 0);
+    g.drawImage(this.trailLayer, 0, 0);
+    g.setTransform(this.dpr, 0, 0, this.dpr, 0, 0);
 
     // Planned virtual points: red dots.
     if (scene.virtual_points.length) {
@@ -201,10 +264,12 @@ export class Renderer {
     const f = s.lastFrame;
     const robot = s.hello?.robot ?? { track_width: 0.07, wheel_radius: 0.025, length: 0.075 };
     if (f) {
-      if (ui.showTruth && f.truth) this.robot(f.truth, robot, true);
+      if (ui.showTruth && f.truth) this.robot(f.truth, robot, "ghost");
+      this.robot(f.pose, robot, "robot");
+      // On top, so that they stay visible when the robot covers them.
+      if (ui.showTruth && f.truth) this.robot(f.truth, robot, "ghost-edge");
       if (f.ref) this.refMarker(f.ref, robot);
       if (f.cov) this.ellipse(f.pose, f.cov);
-      this.robot(f.pose, robot, false);
     }
 
     // What the user is doing.
@@ -217,29 +282,38 @@ export class Renderer {
     this.lastDrawMs = performance.now() - t0;
   }
 
-  dots(ring, color, size) {
+  /**
+   * A trail: small squares, snapped to whole pixels, filled in paths of
+   * DOTS_PER_PATH (one huge path of 30 000 sub-paths rasterises several times
+   * slower in Chromium than 60 paths of 512: measured, see web/README.md).
+   */
+  dots(g, ring, color, size, from = 0) {
     const n = ring.length;
-    if (!n) return;
-    const g = this.g;
+    if (from >= n) return;
     const { scale, tx, ty } = this.view;
     const xs = ring.cols[0];
     const ys = ring.cols[1];
     const cap = ring.capacity;
-    let p = ring.head - n;
-    if (p < 0) p += cap;
-    const h = size / 2;
+    let p = ring.pos(from);
+    const h = Math.floor(size / 2);
     const W = this.w + size;
     const H = this.h + size;
     g.fillStyle = color;
     g.beginPath();
-    for (let i = 0; i < n; i++) {
+    let inPath = 0;
+    for (let i = from; i < n; i++) {
       const sx = xs[p] * scale + tx;
       const sy = ty - ys[p] * scale;
       if (++p === cap) p = 0;
-      if (sx < -size || sy < -size || sx > W || sy > H) continue;
-      g.rect(sx - h, sy - h, size, size);
+      if (!(sx > -size && sy > -size && sx < W && sy < H)) continue;
+      g.rect(Math.round(sx) - h, Math.round(sy) - h, size, size);
+      if (++inPath === DOTS_PER_PATH) {
+        g.fill();
+        g.beginPath();
+        inPath = 0;
+      }
     }
-    g.fill();
+    if (inPath) g.fill();
   }
 
   polyline(pts, color, width, dashed = false) {
@@ -345,13 +419,19 @@ export class Renderer {
     }
   }
 
-  robot(pose, robot, ghost) {
+  robot(pose, robot, what) {
     const o = robotOutline(pose, robot);
     const g = this.g;
     const v = this.view;
     const sizePx = robot.length * v.scale;
-    if (ghost) {
-      this.poly(o.body, COLORS.ghost, COLORS.ghostEdge, 1);
+    if (what === "ghost") {
+      this.poly(o.body, COLORS.ghost, null);
+      return;
+    }
+    if (what === "ghost-edge") {
+      g.setLineDash([3, 3]);
+      this.poly(o.body, null, COLORS.ghostEdge, 1);
+      g.setLineDash([]);
       return;
     }
     if (sizePx < 18) {
@@ -411,7 +491,7 @@ export class Renderer {
     const step = niceStep(this.view.scale, 80);
     const px = step * this.view.scale;
     const x = this.w - px - 18;
-    const y = this.h - 18;
+    const y = this.h - 30;
     g.strokeStyle = "#9aa5b8";
     g.lineWidth = 2;
     g.beginPath();

@@ -71,6 +71,7 @@ export class VelocityPad {
     this.update(this.offset(e), false);
   }
 
+  /** Released (e: the pointer event; null: released by the page, e.g. the window lost the focus). */
   up(e) {
     if (!this.active || (e && e.pointerId !== this.pointerId)) return;
     this.active = false;

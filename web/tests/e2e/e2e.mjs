@@ -1,14 +1,15 @@
 #!/usr/bin/env node
 // npm run e2e -- --url http://127.0.0.1:18080/ [--screenshot FILE] [--expect-motion]
-//                [--bench] [--chromium PATH] [--timeout S] [--keep-going]
+//                [--bench] [--token T] [--chromium PATH] [--timeout S] [--size WxH]
 //
 // Loads the page in headless Chromium (playwright-core driving the system's
 // /usr/bin/chromium; no browser is downloaded) and checks, through
 // window.__diffctl and the canvas: the WebSocket connects and hello arrives,
 // frames flow, the field and the robot are drawn, a click at world (0.4, 0.3)
 // is answered ok for a set_point (and, with --expect-motion, the robot gets
-// ≥ 2 cm closer within 10 s), HALT gives mode "halted" within 3 s. Saves a
-// screenshot. --bench: fills the trails with 10 000 points each and reports
+// ≥ 2 cm closer within 10 s), HALT gives mode "halted" within 3 s, the
+// velocity pad renews set_velocity while held and halts on release, the
+// space bar halts. Saves a screenshot (default dist/e2e.png). --bench: fills the trails with 10 000 points each and reports
 // the frames per second of continuous rendering over 3 s.
 // Exits 0 when everything passed, 1 with the failure otherwise.
 
@@ -16,9 +17,12 @@ import { chromium } from "playwright-core";
 import { mkdtemp, rm, mkdir } from "node:fs/promises";
 import { tmpdir } from "node:os";
 import path from "node:path";
+import { fileURLToPath } from "node:url";
+
+const WEB = path.resolve(path.dirname(fileURLToPath(import.meta.url)), "..", "..");
 
 function parseArgs(argv) {
-  const o = { url: null, screenshot: null, expectMotion: false, bench: false, chromium: "/usr/bin/chromium", timeout: 60, width: 1440, height: 900 };
+  const o = { url: null, screenshot: path.join(WEB, "dist", "e2e.png"), token: null, expectMotion: false, bench: false, chromium: "/usr/bin/chromium", timeout: 60, width: 1440, height: 900 };
   for (let i = 0; i < argv.length; i++) {
     const a = argv[i];
     const val = () => {
@@ -30,9 +34,10 @@ function parseArgs(argv) {
     else if (a === "--expect-motion") o.expectMotion = true;
     else if (a === "--bench") o.bench = true;
     else if (a === "--chromium") o.chromium = val();
+    else if (a === "--token") o.token = val();
     else if (a === "--timeout") o.timeout = Number(val());
     else if (a === "--size") [o.width, o.height] = val().split("x").map(Number);
-    else throw new Error(`unknown option ${a} (usage: --url URL [--screenshot FILE] [--expect-motion] [--bench])`);
+    else throw new Error(`unknown option ${a} (usage: --url URL [--screenshot FILE] [--expect-motion] [--bench] [--token T])`);
   }
   if (!o.url) throw new Error("--url URL is required (e.g. --url http://127.0.0.1:18080/)");
   return o;
@@ -82,7 +87,9 @@ async function main() {
     });
 
     step = `load ${opts.url}`;
-    const resp = await page.goto(opts.url, { waitUntil: "load", timeout: 15000 });
+    const url = opts.token ? `${opts.url.replace(/#.*$/, "")}#token=${encodeURIComponent(opts.token)}` : opts.url;
+    page.on("dialog", (d) => d.dismiss()); // a token prompt: no token given
+    const resp = await page.goto(url, { waitUntil: "load", timeout: 15000 });
     check(resp && resp.ok(), `loading ${opts.url} gave HTTP ${resp?.status()}`);
     await page.waitForFunction(() => typeof window.__diffctl === "object", null, { timeout: 5000 });
     passed.push("page loaded, window.__diffctl present");
@@ -139,34 +146,52 @@ async function main() {
     check(draw.robotDiff > 120, `the robot is not drawn at its canvas position ${draw.robotPx.map((v) => v.toFixed(0))} (colour difference ${draw.robotDiff} from the empty field)`);
     passed.push(`field and robot drawn (${draw.draws} draws; robot contrast ${draw.robotDiff})`);
 
-    step = "click at world (0.4, 0.3) → set_point ok";
     const target = { x: 0.4, y: 0.3 };
-    const click = await page.evaluate(({ x, y }) => {
-      const p = window.__diffctl.worldToCanvas(x, y);
-      const r = document.getElementById("field").getBoundingClientRect();
-      return { x: r.left + p.x, y: r.top + p.y };
-    }, target);
-    const before = await page.evaluate(() => window.__diffctl.state.lastFrame.pose);
-    const d0 = Math.hypot(before[0] - target.x, before[1] - target.y);
-    await page.mouse.click(click.x, click.y);
-    const reply = await page
-      .waitForFunction(() => (window.__diffctl.replies || []).find((r) => r.cmd === "set_point"), null, { timeout: 5000 })
-      .then((h) => h.jsonValue())
-      .catch(() => null);
-    check(reply, "no reply to the set_point within 5 s");
-    check(reply.ok === true, `set_point refused: ${reply.error}`);
-    const sent = reply.reply;
-    passed.push(`set_point ok (id ${reply.id}${sent ? "" : ""})`);
+    const pageXY = (x, y) =>
+      page.evaluate(({ x, y }) => {
+        const p = window.__diffctl.worldToCanvas(x, y);
+        const r = document.getElementById("field").getBoundingClientRect();
+        return { x: r.left + p.x, y: r.top + p.y };
+      }, { x, y });
+    const distance = async () => {
+      const pose = await page.evaluate(() => window.__diffctl.state.lastFrame.pose);
+      return Math.hypot(pose[0] - target.x, pose[1] - target.y);
+    };
+    /** Click at world (x, y) and wait for the reply to the set_point it sends. */
+    const clickSetPoint = async (x, y) => {
+      const seen = await page.evaluate(() => (window.__diffctl.replies || []).length);
+      const c = await pageXY(x, y);
+      await page.mouse.click(c.x, c.y);
+      const reply = await page
+        .waitForFunction((n) => (window.__diffctl.replies || []).slice(n).find((r) => r.cmd === "set_point") ?? null, seen, { timeout: 5000 })
+        .then((h) => h.jsonValue())
+        .catch(() => null);
+      check(reply, `no reply to the set_point at (${x}, ${y}) within 5 s`);
+      check(reply.ok === true, `set_point at (${x}, ${y}) refused: ${reply.error}`);
+      return reply;
+    };
+
+    if (opts.expectMotion && (await distance()) < 0.1) {
+      // Already there (an earlier run): first go somewhere else, so that motion towards the target can be seen.
+      step = "move away from (0.4, 0.3) first (the robot is already there)";
+      await clickSetPoint(-0.2, -0.2);
+      const t0 = Date.now();
+      while ((await distance()) < 0.15 && Date.now() - t0 < 15000) await page.waitForTimeout(100);
+      check((await distance()) >= 0.1, "the robot did not leave (0.4, 0.3) within 15 s");
+      passed.push("moved away from (0.4, 0.3) first (an earlier run left the robot there)");
+    }
+
+    step = "click at world (0.4, 0.3) → set_point ok";
+    const reply = await clickSetPoint(target.x, target.y);
+    passed.push(`set_point ok (id ${reply.id})`);
 
     if (opts.expectMotion) {
       step = "the robot moves towards (0.4, 0.3)";
       const t0 = Date.now();
-      let best = d0;
-      const startPose = await page.evaluate(() => window.__diffctl.state.lastFrame.pose);
-      const dStart = Math.hypot(startPose[0] - target.x, startPose[1] - target.y);
+      const dStart = await distance();
+      let best = dStart;
       while (Date.now() - t0 < 10000) {
-        const pose = await page.evaluate(() => window.__diffctl.state.lastFrame.pose);
-        best = Math.min(best, Math.hypot(pose[0] - target.x, pose[1] - target.y));
+        best = Math.min(best, await distance());
         if (dStart - best >= 0.02) break;
         await page.waitForTimeout(100);
       }
@@ -187,12 +212,42 @@ async function main() {
     check(haltReply && haltReply.ok, `halt reply not ok: ${JSON.stringify(haltReply)}`);
     passed.push("HALT → mode halted");
 
-    if (opts.bench) {
-      step = "render benchmark";
-      const r = await page.evaluate(() => window.__diffctl.bench({ points: 10000, ms: 3000, allTrails: false }));
-      passed.push(`bench: ${r.points} trail points: ${r.fps.toFixed(1)} fps over ${r.seconds.toFixed(1)} s, draw ${r.drawMsMean.toFixed(2)} ms mean / ${r.drawMsP95.toFixed(2)} ms p95 (canvas ${r.canvas[0]}x${r.canvas[1]} @${r.canvas[2]}x)`);
-      const r3 = await page.evaluate(() => window.__diffctl.bench({ points: 10000, ms: 3000, allTrails: true }));
-      passed.push(`bench: 3 trails x ${r3.points} points: ${r3.fps.toFixed(1)} fps, draw ${r3.drawMsMean.toFixed(2)} ms mean / ${r3.drawMsP95.toFixed(2)} ms p95`);
+    step = "velocity pad: held → set_velocity renewed every 0.2 s, released → halt";
+    {
+      const seen = await page.evaluate(() => (window.__diffctl.replies || []).length);
+      const box = await page.locator("#pad").boundingBox();
+      const cx = box.x + box.width / 2;
+      const cy = box.y + box.height / 2;
+      await page.mouse.move(cx, cy);
+      await page.mouse.down();
+      await page.mouse.move(cx, cy - box.height * 0.3, { steps: 4 }); // up on screen: world +y
+      await page.waitForTimeout(1200);
+      const held = await page.evaluate((n) => (window.__diffctl.replies || []).slice(n), seen);
+      const mode = await page.evaluate(() => window.__diffctl.state.mode);
+      await page.mouse.up();
+      const vel = held.filter((r) => r.cmd === "set_velocity");
+      check(vel.length >= 4, `only ${vel.length} set_velocity replies in 1.2 s of holding the pad (renewal every 0.2 s expected)`);
+      const bad = vel.find((r) => !r.ok);
+      check(!bad, `set_velocity refused: ${bad?.error}`);
+      check(mode === "velocity", `mode ${mode} while the pad is held (velocity expected)`);
+      const released = await page
+        .waitForFunction((n) => (window.__diffctl.replies || []).slice(n).some((r) => r.cmd === "halt"), seen, { timeout: 3000 })
+        .then(() => true)
+        .catch(() => false);
+      check(released, "no halt after releasing the velocity pad");
+      await page.waitForFunction(() => window.__diffctl.state.mode === "halted", null, { timeout: 3000 });
+      passed.push(`velocity pad: ${vel.length} set_velocity in 1.2 s (mode velocity), halt on release`);
+    }
+
+    step = "space bar → halt";
+    {
+      await clickSetPoint(0.1, 0.1);
+      await page.waitForFunction(() => window.__diffctl.state.mode !== "halted", null, { timeout: 3000 });
+      await page.keyboard.press("Space");
+      await page.waitForFunction(() => window.__diffctl.state.mode === "halted", null, { timeout: 3000 }).catch(() => {
+        throw new Error("mode did not become halted within 3 s of the space bar");
+      });
+      passed.push("space bar → halted");
     }
 
     if (opts.screenshot) {
@@ -201,6 +256,19 @@ async function main() {
       await page.waitForTimeout(300);
       await page.screenshot({ path: opts.screenshot });
       passed.push(`screenshot: ${opts.screenshot}`);
+    }
+
+    if (opts.bench) {
+      step = "render benchmark";
+      for (const o of [
+        { allTrails: false, full: false, what: "1 trail x 10000 points, live (incremental)" },
+        { allTrails: false, full: true, what: "1 trail x 10000 points, full redraw every frame" },
+        { allTrails: true, full: false, what: "3 trails x 10000 points, live (incremental)" },
+        { allTrails: true, full: true, what: "3 trails x 10000 points, full redraw every frame" },
+      ]) {
+        const r = await page.evaluate((o) => window.__diffctl.bench({ points: 10000, ms: 3000, allTrails: o.allTrails, full: o.full }), o);
+        passed.push(`bench: ${o.what}: ${r.fps.toFixed(1)} fps over ${r.seconds.toFixed(1)} s; draw ${r.drawMsMean.toFixed(2)} ms mean, ${r.drawMsP95.toFixed(2)} ms p95 (canvas ${r.canvas[0]}x${r.canvas[1]} @${r.canvas[2]}x)`);
+      }
     }
 
     step = "no page errors";
