@@ -176,7 +176,7 @@ int main(int argc, char** argv) {
                   "--log: beside the log, X.csv -> X.json)");
   run->add_option("--duration", run_options.duration_s, "Stop after S seconds (default: Ctrl-C)")
       ->check(CLI::Range(0.0, 1e7));
-  run->add_flag("-q,--quiet", run_options.quiet, "No status lines");
+  run->add_flag("-q,--quiet", run_options.quiet, "No status lines (the addresses are still printed)");
   run->add_option("--listen", run_options.listen,
                   "Command server address HOST:PORT (default 127.0.0.1:7070; port 0: any free "
                   "port). Off loopback it needs --token or --token-file");

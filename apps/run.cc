@@ -88,12 +88,12 @@ int RunRealtime(const RunOptions& o) {
                                            "address, --no-listen none)",
                                            e.what()));
     }
-    if (!o.quiet && so.tcp) {
+    if (so.tcp) {  // even with -q: with port 0 this is the only way to know it
       fmt::print(stderr, "diffctl: commands on {}:{}{} (try: diffctl send --to {}:{} status)\n",
                  so.listen.host, server->port(), so.token.empty() ? "" : ", token required",
                  so.listen.host, server->port());
     }
-    if (!o.quiet && so.http) {
+    if (so.http) {
       fmt::print(stderr, "diffctl: the page is at http://{}:{}/\n", so.http_listen.host,
                  server->http_port());
     }

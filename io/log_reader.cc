@@ -226,7 +226,7 @@ class Reader {
         std::size_t fields = ncols + 1;
         for (const char* q = stop; q < end; ++q) fields += *q == ',';
         log_.values.pop_back();
-        Fail(fmt::format("{} fields, the header has {}", fields, ncols));
+        Fail(fmt::format("{} fields, the header has {}", fields, ncols));  // fields > 1
       }
       const std::string_view cell(p, static_cast<std::size_t>(stop - p));
       double v;
@@ -242,7 +242,7 @@ class Reader {
     }
     if (col != ncols) {
       log_.values.pop_back();
-      Fail(fmt::format("{} fields, the header has {}", col, ncols));
+      Fail(fmt::format("{} field{}, the header has {}", col, col == 1 ? "" : "s", ncols));
     }
     const double t = values[static_cast<std::size_t>(t_col_)];
     if (!std::isfinite(t)) {

@@ -519,17 +519,14 @@ void DrawFlagStrip(Svg* svg, const TimeAxis& axis, const Frame& f, const std::ve
   }
   std::size_t c = 0;
   while (c < cols) {
-    const double q = total[c] > 0 && on[c] > 0
-                         ? std::max(0.1, std::round(on[c] / total[c] * 10.0) / 10.0)
-                         : 0.0;
+    // Opacity 0.3 + 0.7 × share in steps of 0.1: any fusion stays visible.
+    auto shade = [&](std::size_t k) {
+      return total[k] > 0 && on[k] > 0 ? std::round((0.3 + 0.7 * on[k] / total[k]) * 10.0) / 10.0
+                                       : 0.0;
+    };
+    const double q = shade(c);
     std::size_t e = c + 1;
-    while (e < cols) {
-      const double qe = total[e] > 0 && on[e] > 0
-                            ? std::max(0.1, std::round(on[e] / total[e] * 10.0) / 10.0)
-                            : 0.0;
-      if (qe != q) break;
-      ++e;
-    }
+    while (e < cols && shade(e) == q) ++e;
     if (q > 0) {
       const double x0 = f.left + static_cast<double>(c);
       const double x1 = std::min(f.left + static_cast<double>(e), f.left + f.width);
@@ -690,13 +687,14 @@ Plot ModeBand(const LogTable& log, const TimeAxis& axis) {
     runs = std::move(merged);
     p.notes.push_back("mode: it changed more often than once a pixel; narrow runs are merged");
   }
+  DrawGridAndAxes(&svg, f, axis.ticks, Ticks{}, "t [s]", "");
   for (const Run& r : runs) {
     if (r.mode.empty()) continue;
     const double x0 = f.X(r.t0);
     const double x1 = std::max(f.X(r.t1), x0 + 0.5);
     svg.Rect(x0, f.top, x1 - x0, f.height, colour(r.mode));
   }
-  DrawGridAndAxes(&svg, f, axis.ticks, Ticks{}, "t [s]", "");
+  svg.Rect(f.left, f.top, f.width, f.height, "none", "stroke=\"#7a7a7a\" stroke-width=\"1\"");
   p.svg = std::move(svg).Finish();
   return p;
 }
@@ -977,11 +975,8 @@ std::string RenderReport(const LogTable& log, const nlohmann::ordered_json* summ
   const std::size_t rows = log.rows();
 
   // The time axis, shared by every plot over time.
-  Columns columns(log, {"t", "x", "y", "x_est", "y_est", "x_ref", "y_ref", "e_x", "e_y", "e_h",
-                        "v_ref", "v_d", "v", "w_ref", "w_d", "w", "theta_1", "theta_2",
-                        "theta_3", "theta_4", "p_xx", "p_yy", "p_hh", "vision", "duty_l",
-                        "duty_r"});
-  const Data t = columns.Take("t");
+  Columns time_column(log, {"t"});
+  const Data t = time_column.Take("t");
   TimeAxis axis;
   axis.t = &t.v;
   axis.width = width;
@@ -1025,106 +1020,120 @@ std::string RenderReport(const LogTable& log, const nlohmann::ordered_json* summ
   if (rows == 0) {
     html += "<p class=\"note\">The log has no rows: nothing to plot.</p>\n";
   } else {
-    const Data x = columns.Take("x"), y = columns.Take("y");
-    const Data xe = columns.Take("x_est"), ye = columns.Take("y_est");
-    const Data xr = columns.Take("x_ref"), yr = columns.Take("y_ref");
-    figures.push_back(
-        {"fig-path", "Paths", "x, y: the true pose (simulation), the estimate and the reference; "
-                              "equal scale.",
-         PathPlot({{"reference (x_ref, y_ref)", &xr, &yr, kOrange, 3.0, "stroke-opacity=\"0.75\""},
-                   {"true (x, y)", &x, &y, kBlack, 1.3, "", true},
-                   {"estimate (x_est, y_est)", &xe, &ye, kBlue, 1.1, "", true}},
-                  width)});
-
-    const Data ex = columns.Take("e_x", 1e3), ey = columns.Take("e_y", 1e3);
-    const Data eh = columns.Take("e_h", kRadToDeg);
-    figures.push_back({"fig-error-xy", "Pose error e_x, e_y",
-                       "in the robot frame (MATH.md §2) [mm]; empty while nothing is tracked.",
-                       TimePlot("plot-error-xy", "pose error e_x, e_y", axis,
-                                {{"e_x (along)", &ex, kBlue, 1.3}, {"e_y (lateral)", &ey, kVermillion, 1.3}},
-                                "error [mm]")});
-    figures.push_back({"fig-error-h", "Heading error e_h", "[deg].",
-                       TimePlot("plot-error-h", "heading error e_h", axis,
-                                {{"e_h", &eh, kPurple, 1.3}}, "e_h [deg]", {}, nullptr, 150)});
-
-    const Data vr = columns.Take("v_ref"), vd = columns.Take("v_d"), v = columns.Take("v");
-    const Data wr = columns.Take("w_ref"), wd = columns.Take("w_d"), w = columns.Take("w");
-    figures.push_back({"fig-v", "Linear velocity",
-                       "the reference, the law's desired (after clamps) and the measured "
-                       "(encoders) [m/s].",
-                       TimePlot("plot-v", "linear velocity", axis,
-                                {{"v (measured)", &v, "#8c8c8c", 1.0},
-                                 {"v_ref", &vr, kOrange, 3.0, "stroke-opacity=\"0.8\""},
-                                 {"v_d", &vd, kBlue, 1.3}},
-                                "v [m/s]")});
-    figures.push_back({"fig-w", "Angular velocity", "as above [rad/s].",
-                       TimePlot("plot-w", "angular velocity", axis,
-                                {{"w (measured)", &w, "#8c8c8c", 1.0},
-                                 {"w_ref", &wr, kOrange, 3.0, "stroke-opacity=\"0.8\""},
-                                 {"w_d", &wd, kBlue, 1.3}},
-                                "ω [rad/s]")});
-
-    // θ̂ normalised by its first finite non-zero value.
-    std::array<Data, 4> theta;
-    std::vector<Series> theta_series;
-    const std::array<const char*, 4> theta_colour = {kBlue, kVermillion, kGreen, kPurple};
-    for (int i = 0; i < 4; ++i) {
-      const std::string name = fmt::format("theta_{}", i + 1);
-      Data raw = columns.Take(name);
-      double first = kNaN, last = kNaN;
-      for (double value : raw.v) {
-        if (std::isfinite(value) && value != 0.0) {
-          first = value;
-          break;
-        }
-      }
-      for (std::size_t r = raw.v.size(); r-- > 0;) {
-        if (std::isfinite(raw.v[r])) {
-          last = raw.v[r];
-          break;
-        }
-      }
-      theta[static_cast<std::size_t>(i)] = raw;
-      Data& d = theta[static_cast<std::size_t>(i)];
-      if (!d.absent && !d.empty) {
-        if (std::isfinite(first)) {
-          for (double& value : d.v) value /= first;
-        } else {
-          d.empty = true;  // all zero: nothing to normalise by
-          d.name += " (all zero)";
-        }
-      }
-      theta_series.push_back(
-          {fmt::format("θ̂{} (first {}, final {})", i + 1, Number(first), Number(last)), &d,
-           theta_colour[static_cast<std::size_t>(i)], 1.3});
+    // Each group's columns are read, plotted and freed in turn: a 600 000-row
+    // log needs 4.8 MB a column.
+    {
+      Columns c(log, {"x", "y", "x_est", "y_est", "x_ref", "y_ref"});
+      const Data x = c.Take("x"), y = c.Take("y");
+      const Data xe = c.Take("x_est"), ye = c.Take("y_est");
+      const Data xr = c.Take("x_ref"), yr = c.Take("y_ref");
+      figures.push_back(
+          {"fig-path", "Paths",
+           "x, y: the true pose (simulation), the estimate and the reference; equal scale.",
+           PathPlot({{"reference (x_ref, y_ref)", &xr, &yr, kOrange, 3.0, "stroke-opacity=\"0.75\""},
+                     {"true (x, y)", &x, &y, kBlack, 1.3, "", true},
+                     {"estimate (x_est, y_est)", &xe, &ye, kBlue, 1.1, "", true}},
+                    width)});
     }
-    figures.push_back({"fig-theta", "Adapted parameters θ̂₁…θ̂₄",
-                       "of the MRAC (MATH.md §5), each divided by its first value; the legend "
-                       "gives the first and the final raw values.",
-                       TimePlot("plot-theta", "adapted parameters", axis, theta_series,
-                                "θ̂ / θ̂(start)")});
-
-    auto sqrt_scaled = [](double scale) {
-      return [scale](double p) { return p >= 0.0 ? std::sqrt(p) * scale : kNaN; };
-    };
-    const Data sx = columns.Take("p_xx", sqrt_scaled(1e3)), sy = columns.Take("p_yy", sqrt_scaled(1e3));
-    const Data sh = columns.Take("p_hh", sqrt_scaled(kRadToDeg));
-    const Data vision = columns.Take("vision");
-    figures.push_back({"fig-sigma-xy", "Estimate's position σ",
-                       "√p_xx, √p_yy of the EKF [mm]; the band above the plot shades the cycles "
-                       "in which a camera pose was fused (none: odometry alone).",
-                       TimePlot("plot-sigma-xy", "position standard deviation", axis,
-                                {{"√p_xx", &sx, kBlue, 1.3}, {"√p_yy", &sy, kVermillion, 1.3}},
-                                "σ [mm]", {}, &vision)});
-    figures.push_back({"fig-sigma-h", "Estimate's heading σ", "√p_hh [deg], camera fusion as above.",
-                       TimePlot("plot-sigma-h", "heading standard deviation", axis,
-                                {{"√p_hh", &sh, kPurple, 1.3}}, "σ_h [deg]", {}, &vision, 150)});
-
-    const Data dl = columns.Take("duty_l"), dr = columns.Take("duty_r");
-    figures.push_back({"fig-duty", "Duties", "of the left and right motor after the clamp [%].",
-                       TimePlot("plot-duty", "motor duties", axis,
-                                {{"duty_l", &dl, kBlue, 1.2}, {"duty_r", &dr, kVermillion, 1.2}},
-                                "duty [%]")});
+    {
+      Columns c(log, {"e_x", "e_y", "e_h"});
+      const Data ex = c.Take("e_x", 1e3), ey = c.Take("e_y", 1e3);
+      const Data eh = c.Take("e_h", kRadToDeg);
+      figures.push_back(
+          {"fig-error-xy", "Pose error e_x, e_y",
+           "in the robot frame (MATH.md §2) [mm]; empty while nothing is tracked.",
+           TimePlot("plot-error-xy", "pose error e_x, e_y", axis,
+                    {{"e_x (along)", &ex, kBlue, 1.3}, {"e_y (lateral)", &ey, kVermillion, 1.3}},
+                    "error [mm]")});
+      figures.push_back({"fig-error-h", "Heading error e_h", "[deg].",
+                         TimePlot("plot-error-h", "heading error e_h", axis,
+                                  {{"e_h", &eh, kPurple, 1.3}}, "e_h [deg]", {}, nullptr, 150)});
+    }
+    for (const char* q : {"v", "w"}) {
+      const std::string m = q, r = m + "_ref", d = m + "_d";
+      Columns c(log, {m, r, d});
+      const Data measured = c.Take(m), ref = c.Take(r), desired = c.Take(d);
+      const bool linear = m == "v";
+      figures.push_back(
+          {linear ? "fig-v" : "fig-w", linear ? "Linear velocity" : "Angular velocity",
+           linear ? "the reference, the law's desired (after clamps and wheel saturation) and "
+                    "the measured (encoders) [m/s]."
+                  : "as above [rad/s].",
+           TimePlot(linear ? "plot-v" : "plot-w", linear ? "linear velocity" : "angular velocity",
+                    axis,
+                    {{m + " (measured)", &measured, "#8c8c8c", 1.0},
+                     {r, &ref, kOrange, 3.0, "stroke-opacity=\"0.8\""},
+                     {d, &desired, kBlue, 1.3}},
+                    linear ? "v [m/s]" : "ω [rad/s]")});
+    }
+    {
+      // θ̂ normalised by its first finite non-zero value.
+      Columns c(log, {"theta_1", "theta_2", "theta_3", "theta_4"});
+      std::array<Data, 4> theta;
+      std::vector<Series> theta_series;
+      const std::array<const char*, 4> theta_colour = {kBlue, kVermillion, kGreen, kPurple};
+      for (std::size_t i = 0; i < 4; ++i) {
+        Data& d = theta[i];
+        d = c.Take(fmt::format("theta_{}", i + 1));
+        double first = kNaN, last = kNaN;
+        for (double value : d.v) {
+          if (std::isfinite(value) && value != 0.0) {
+            first = value;
+            break;
+          }
+        }
+        for (std::size_t k = d.v.size(); k-- > 0;) {
+          if (std::isfinite(d.v[k])) {
+            last = d.v[k];
+            break;
+          }
+        }
+        if (!d.absent && !d.empty) {
+          if (std::isfinite(first)) {
+            for (double& value : d.v) value /= first;
+          } else {
+            d.empty = true;  // all zero: nothing to normalise by
+            d.name += " (all zero)";
+          }
+        }
+        theta_series.emplace_back(
+            fmt::format("θ̂{} (first {}, final {})", i + 1, Number(first), Number(last)), &d,
+            theta_colour[i], 1.3);
+      }
+      figures.push_back({"fig-theta", "Adapted parameters θ̂₁…θ̂₄",
+                         "of the MRAC (MATH.md §5), each divided by its first value; the legend "
+                         "gives the first and the final raw values.",
+                         TimePlot("plot-theta", "adapted parameters", axis, theta_series,
+                                  "θ̂ / θ̂(start)")});
+    }
+    {
+      auto sqrt_scaled = [](double scale) {
+        return [scale](double p) { return p >= 0.0 ? std::sqrt(p) * scale : kNaN; };
+      };
+      Columns c(log, {"p_xx", "p_yy", "p_hh", "vision"});
+      const Data sx = c.Take("p_xx", sqrt_scaled(1e3)), sy = c.Take("p_yy", sqrt_scaled(1e3));
+      const Data sh = c.Take("p_hh", sqrt_scaled(kRadToDeg));
+      const Data vision = c.Take("vision");
+      figures.push_back(
+          {"fig-sigma-xy", "Estimate's position σ",
+           "√p_xx, √p_yy of the EKF [mm]; the band above the plot shades the cycles in which a "
+           "camera pose was fused (none: odometry alone).",
+           TimePlot("plot-sigma-xy", "position standard deviation", axis,
+                    {{"√p_xx", &sx, kBlue, 1.3}, {"√p_yy", &sy, kVermillion, 1.3}}, "σ [mm]", {},
+                    &vision)});
+      figures.push_back({"fig-sigma-h", "Estimate's heading σ",
+                         "√p_hh [deg], camera fusion as above.",
+                         TimePlot("plot-sigma-h", "heading standard deviation", axis,
+                                  {{"√p_hh", &sh, kPurple, 1.3}}, "σ_h [deg]", {}, &vision, 150)});
+    }
+    {
+      Columns c(log, {"duty_l", "duty_r"});
+      const Data dl = c.Take("duty_l"), dr = c.Take("duty_r");
+      figures.push_back({"fig-duty", "Duties", "of the left and right motor after the clamp [%].",
+                         TimePlot("plot-duty", "motor duties", axis,
+                                  {{"duty_l", &dl, kBlue, 1.2}, {"duty_r", &dr, kVermillion, 1.2}},
+                                  "duty [%]")});
+    }
     figures.push_back({"fig-mode", "Mode", "the motion mode of every cycle.", ModeBand(log, axis)});
   }
 

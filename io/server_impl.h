@@ -100,6 +100,9 @@ struct CommandServer::Impl {
   std::string scene;  // the last scene message, for new clients
   SteadyClock::time_point last_scene_sent{};
   std::int64_t frames_built = 0;
+  std::int64_t last_frame_cycles = -1;
+  double last_frame_t = -1.0;
+  SteadyClock::time_point last_frame_sent{};
 };
 
 }  // namespace diffctl

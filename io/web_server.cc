@@ -441,10 +441,15 @@ std::string CommandServer::Impl::SceneMessage(const LiveStatus& s) const {
   return Dump(j);
 }
 
+// The timer looks for a new snapshot four times a frame period: a frame goes out as soon as the control task has published a
+// new cycle and a frame period has passed since the last one. So frames never
+// repeat a cycle, and a cycle reaches the page within about a quarter of a
+// frame period (or the control period, if that is longer than the frame's).
 void CommandServer::Impl::StartTelemetry() {
   const double rate = std::clamp(options.telemetry_rate_hz, 0.1, 1000.0);
+  const double tick = std::clamp(0.25 / rate, 0.001, 0.05);
   telemetry_timer.expires_after(std::chrono::duration_cast<SteadyClock::duration>(
-      std::chrono::duration<double>(1.0 / rate)));
+      std::chrono::duration<double>(tick)));
   telemetry_timer.async_wait([this](beast::error_code ec) {
     if (ec) return;
     TelemetryTick();
@@ -459,6 +464,14 @@ void CommandServer::Impl::TelemetryTick() {
   const LiveStatus& s = port->ReadStatus();
   if (s.cycles == 0) return;  // nothing to show before the first control cycle
   const SteadyClock::time_point now = SteadyClock::now();
+  const double rate = std::clamp(options.telemetry_rate_hz, 0.1, 1000.0);
+  const auto frame_period = std::chrono::duration_cast<SteadyClock::duration>(
+      std::chrono::duration<double>(0.95 / rate));  // (a tick's jitter must not skip a frame)
+  if (s.cycles == last_frame_cycles && s.t_s == last_frame_t) return;  // nothing new (a replay seeks: t moves)
+  if (now - last_frame_sent < frame_period) return;
+  last_frame_cycles = s.cycles;
+  last_frame_t = s.t_s;
+  last_frame_sent = now;
   const bool command_changed = s.command_id != scene_command_id;
   if (command_changed || (s.virtual_points_version != scene_points_version &&
                           now - last_scene_sent >= std::chrono::milliseconds(200))) {

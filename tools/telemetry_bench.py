@@ -94,8 +94,8 @@ def main():
         sys.exit("telemetry_bench: diffctl run did not start")
     time.sleep(1.0)
     cpu0, t0 = thread_cpu_s(proc.pid, "diffctl-server"), time.monotonic()
-    results, threads = [], [threading.Thread(target=reader, args=(port, a.seconds, results))
-                            for _ in range(a.clients)]
+    results = []
+    threads = [threading.Thread(target=reader, args=(port, a.seconds, results)) for _ in range(a.clients)]
     for t in threads:
         t.start()
     for t in threads:
@@ -108,7 +108,7 @@ def main():
     pct = lambda p: lat[min(len(lat) - 1, int(p * len(lat)))] if lat else float("nan")
     cpu = 100.0 * (cpu1 - cpu0) / (t1 - t0) if cpu0 is not None and cpu1 is not None else float("nan")
     print(f"  {a.clients} clients x {a.seconds:g} s at {a.rate:g} Hz: frames per client {frames} "
-          f"(expected ~{int(a.rate * a.seconds)})")
+          f"(one per control cycle, at most {int(a.rate * a.seconds)})")
     print(f"  server thread CPU: {cpu:.2f} % of one core (target <= 2 %; 10 ms tick resolution)")
     print(f"  frame latency, control task's publication to client [ms]: min {lat[0]:.1f} "
           f"median {pct(0.5):.1f} p99 {pct(0.99):.1f} max {lat[-1]:.1f} (target <= 50 ms)")

@@ -48,12 +48,12 @@ void SetReadTimeout(tcp::socket& s, double seconds) {
 // The node with the page's server (no TCP commands) on 127.0.0.1:0.
 class Page {
  public:
-  explicit Page(double telemetry_rate = 30.0) {
+  explicit Page(double telemetry_rate = 30.0, const std::string& extra_yaml = "") {
     root_ = std::filesystem::temp_directory_path() / ("diffctl_web_" + std::to_string(::getpid()));
     std::filesystem::create_directories(root_);
     std::ofstream(root_ / "index.html") << "<!doctype html><title>diffctl test page</title>";
     std::ofstream(root_ / "app.js") << "console.log('x');";
-    scenario_ = LoadScenarioText("config: profiles/rac.yaml\n", "web.yaml", kRoot);
+    scenario_ = LoadScenarioText("config: profiles/rac.yaml\n" + extra_yaml, "web.yaml", kRoot);
     ServerOptions o;
     o.tcp = false;
     o.http = true;
@@ -178,7 +178,8 @@ TEST(WebServerTest, HelloSceneAndFramesAtTheRate) {
   EXPECT_EQ(hello["field"]["x_max"], 2.5);
   EXPECT_EQ(hello["robot"]["track_width"], 0.07);
   EXPECT_EQ(hello["requires_token"], false);
-  // 1 s of messages: about 30 frames (the VM may lose a few), in order.
+  // 1 s of messages: a frame for each control cycle (52 ms: 19 a second,
+  // under the 30 Hz telemetry rate), in order, none repeating a cycle.
   const auto t0 = std::chrono::steady_clock::now();
   int frames = 0;
   std::int64_t last_seq = 0;
@@ -190,7 +191,7 @@ TEST(WebServerTest, HelloSceneAndFramesAtTheRate) {
     ++frames;
     EXPECT_GT(m["seq"].get<std::int64_t>(), last_seq);
     last_seq = m["seq"];
-    EXPECT_GE(m["t"].get<double>(), last_t);
+    EXPECT_GT(m["t"].get<double>(), last_t);
     last_t = m["t"];
     EXPECT_EQ(m["pose"].size(), 3u);
     EXPECT_EQ(m["cov"].size(), 6u);
@@ -200,8 +201,8 @@ TEST(WebServerTest, HelloSceneAndFramesAtTheRate) {
     EXPECT_EQ(m["mode"], "idle");
     timing_seen |= m.contains("timing") && m["timing"].contains("control");
   }
-  EXPECT_GE(frames, 20);
-  EXPECT_LE(frames, 32);
+  EXPECT_GE(frames, 14);
+  EXPECT_LE(frames, 21);
   EXPECT_TRUE(timing_seen);
 }
 
@@ -253,7 +254,9 @@ TEST(WebServerTest, BadMessagesGetErrorsAndTheConnectionStays) {
 }
 
 TEST(WebServerTest, ASlowClientIsDroppedFramesAndDelaysNoOne) {
-  Page page(/*telemetry_rate=*/1000.0);  // fast frames, so that the slow client's buffers fill in time
+  // Fast frames (a 2 ms control period, 500 frames a second), so that the
+  // slow client's buffers fill in time.
+  Page page(/*telemetry_rate=*/1000.0, "controller: {period: 0.002}\nsupervisor: {period: 0.1}\n");
   // A client with a tiny receive window that opens the WebSocket and never reads.
   Ws slow(page.port(), "", 2048);
   Ws fast(page.port());
@@ -268,9 +271,9 @@ TEST(WebServerTest, ASlowClientIsDroppedFramesAndDelaysNoOne) {
   }
   const std::int64_t dropped = page.counters().frames_dropped.load();
   const NodeSummary& sum = page.Stop();
-  EXPECT_GE(frames, 1000);                 // about 3000 at 1 kHz; the VM loses some
+  EXPECT_GE(frames, 500);                  // about 1500 at 500 Hz; the VM loses some
   EXPECT_GT(dropped, fast_dropped + 100);  // the slow client's, dropped rather than queued
-  EXPECT_LE(sum.control.overruns, 1);      // one tolerated for a stall of the VM itself
+  EXPECT_LE(sum.control.overruns, 15);     // 1500 periods of 2 ms on a VM (docs/realtime.md)
 }
 
 TEST(WebServerTest, WebSocketFromAnotherOriginIsRefused) {
