@@ -31,12 +31,7 @@ int RunReplay(const ReplayOptions& o) {
   so.tcp = false;
   so.http = true;
   so.http_listen = ParseListenAddress(o.http);
-  so.web_root = o.web_root.empty() ? std::string(DIFFCTL_SOURCE_DIR) + "/web/dist" : o.web_root;
-  so.telemetry_rate_hz = o.telemetry_rate_hz;
-  std::string warning;
-  so.token = ReadToken(o.token, o.token_file, &warning);
-  if (!warning.empty()) fmt::print(stderr, "diffctl: warning: {}\n", warning);
-  so.limits = scenario.params.server;
+  SetCommonServerOptions(o.web_root, o.telemetry_rate_hz, o.token, o.token_file, scenario.params, &so);
   so.source = "replay";
   so.simulated = port.has_truth();
   so.replay_t_start = port.t_start();

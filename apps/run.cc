@@ -50,6 +50,17 @@ std::string ReadToken(const std::string& token, const std::string& token_file, s
   return line;
 }
 
+void SetCommonServerOptions(const std::string& web_root, double telemetry_rate_hz,
+                            const std::string& token, const std::string& token_file,
+                            const Params& params, ServerOptions* so) {
+  so->web_root = web_root.empty() ? std::string(DIFFCTL_SOURCE_DIR) + "/web/dist" : web_root;
+  so->telemetry_rate_hz = telemetry_rate_hz;
+  std::string warning;
+  so->token = ReadToken(token, token_file, &warning);
+  if (!warning.empty()) fmt::print(stderr, "diffctl: warning: {}\n", warning);
+  so->limits = params.server;
+}
+
 int RunRealtime(const RunOptions& o) {
   Scenario scenario;
   if (!o.script_path.empty()) {
@@ -74,12 +85,7 @@ int RunRealtime(const RunOptions& o) {
     so.http = !o.no_http;
     if (so.tcp) so.listen = ParseListenAddress(o.listen);
     if (so.http) so.http_listen = ParseListenAddress(o.http);
-    so.web_root = o.web_root.empty() ? std::string(DIFFCTL_SOURCE_DIR) + "/web/dist" : o.web_root;
-    so.telemetry_rate_hz = o.telemetry_rate_hz;
-    std::string warning;
-    so.token = ReadToken(o.token, o.token_file, &warning);
-    if (!warning.empty()) fmt::print(stderr, "diffctl: warning: {}\n", warning);
-    so.limits = scenario.params.server;
+    SetCommonServerOptions(o.web_root, o.telemetry_rate_hz, o.token, o.token_file, scenario.params, &so);
     server = std::make_unique<CommandServer>(so, scenario.params);
     try {
       server->Start();

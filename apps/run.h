@@ -6,6 +6,9 @@
 #include <string>
 #include <vector>
 
+#include "core/params.h"
+#include "io/command_server.h"
+
 namespace diffctl {
 
 struct RunOptions {
@@ -24,6 +27,13 @@ struct RunOptions {
   double telemetry_rate_hz = 30.0;
   std::string token, token_file;  // required when listen is not loopback
 };
+
+/// What `run` and `replay` set alike on a server: the page's directory
+/// (empty: the repository's web/dist), the telemetry rate, the token (with a
+/// warning on stderr for a file others may read) and the limits.
+void SetCommonServerOptions(const std::string& web_root, double telemetry_rate_hz,
+                            const std::string& token, const std::string& token_file,
+                            const Params& params, ServerOptions* options);
 
 /// The token of --token or --token-file (its first line, trailing whitespace
 /// stripped); throws naming the file when it cannot be read or is empty.

@@ -76,6 +76,11 @@ bool ParseNumber(std::string_view cell, double* out) {
   return false;
 }
 
+// A cell for a message: at most 40 bytes.
+std::string Shown(std::string_view cell) {
+  return cell.size() <= 40 ? std::string(cell) : std::string(cell.substr(0, 37)) + "...";
+}
+
 class Reader {
  public:
   explicit Reader(const std::string& path) { log_.path = path; }
@@ -175,13 +180,13 @@ class Reader {
                        "column names (t,x,y,h,...)",
                        log_.columns.size()));
     }
+    std::unordered_map<std::string_view, std::size_t> seen;
     for (std::size_t c = 0; c < log_.columns.size(); ++c) {
       if (log_.columns[c].empty()) Fail(fmt::format("header: column {} has no name", c + 1));
-      for (std::size_t d = 0; d < c; ++d) {
-        if (log_.columns[d] == log_.columns[c]) {
-          Fail(fmt::format("header: column '{}' appears twice (columns {} and {})",
-                           log_.columns[c], d + 1, c + 1));
-        }
+      const auto [it, added] = seen.emplace(log_.columns[c], c);
+      if (!added) {
+        Fail(fmt::format("header: column '{}' appears twice (columns {} and {})",
+                         Shown(log_.columns[c]), it->second + 1, c + 1));
       }
     }
     t_col_ = log_.Column("t");
@@ -246,7 +251,7 @@ class Reader {
     }
     const double t = values[static_cast<std::size_t>(t_col_)];
     if (!std::isfinite(t)) {
-      const std::string_view shown = log_.Text(row, t_col_);
+      const std::string shown = Shown(log_.Text(row, t_col_));
       log_.values.pop_back();
       Fail(fmt::format("t is not a number ('{}')", shown));
     }

@@ -537,7 +537,6 @@ void DrawFlagStrip(Svg* svg, const TimeAxis& axis, const Frame& f, const std::ve
     }
     c = e;
   }
-  (void)axis;
 }
 
 struct Plot {

@@ -22,6 +22,7 @@
 #include "config/scenario.h"
 #include "io/command_client.h"
 #include "runtime/realtime_node.h"
+#include "tests/io/served_node.h"
 
 namespace diffctl {
 namespace {
@@ -33,37 +34,14 @@ const std::string kRoot = DIFFCTL_SOURCE_DIR;
 class Robot {
  public:
   explicit Robot(ServerOptions options = {}, const std::string& extra_yaml = "") {
-    scenario_ = LoadScenarioText("config: profiles/rac.yaml\n" + extra_yaml, "server.yaml", kRoot);
     options.listen = {"127.0.0.1", 0};
-    options.log = [this](const std::string& line) { log_lines_.fetch_add(1); (void)line; };
-    server_ = std::make_unique<CommandServer>(options, scenario_.params);
-    server_->Start();
-    std::atomic<bool> ready{false};
-    node_ = std::thread([this, &ready] {
-      NodeHooks hooks;
-      hooks.on_started = [&](NodePort& port) {
-        server_->SetPort(&port);
-        ready.store(true);
-      };
-      hooks.on_stopping = [&] { server_->SetPort(nullptr); };
-      summary_ = RunRealtimeNode(scenario_, 0.0, nullptr, stop_, {}, &hooks);
-    });
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-    while (!ready.load() && std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
+    options.log = [this](const std::string&) { log_lines_.fetch_add(1); };
+    node_ = std::make_unique<test::ServedNode>(
+        LoadScenarioText("config: profiles/rac.yaml\n" + extra_yaml, "server.yaml", kRoot), options);
   }
-  ~Robot() { Stop(); }
-  const NodeSummary& Stop() {
-    if (node_.joinable()) {
-      stop_.store(true);
-      node_.join();
-      server_->Stop();
-    }
-    return summary_;
-  }
-  int port() const { return server_->port(); }
-  const ServerCounters& counters() const { return server_->counters(); }
+  const NodeSummary& Stop() { return node_->Stop(); }
+  int port() const { return node_->server().port(); }
+  const ServerCounters& counters() const { return node_->server().counters(); }
   CommandClient Connect(const std::string& token = "") const {
     return CommandClient("127.0.0.1", port(), 5.0, token);
   }
@@ -85,13 +63,9 @@ class Robot {
   int log_lines() const { return log_lines_.load(); }
 
  private:
-  Scenario scenario_;
-  std::unique_ptr<CommandServer> server_;
-  std::atomic<bool> stop_{false};
-  std::thread node_;
-  NodeSummary summary_;
-  std::string token_;
   std::atomic<int> log_lines_{0};
+  std::unique_ptr<test::ServedNode> node_;
+  std::string token_;
 };
 
 ServerOptions Unlimited() {

@@ -26,6 +26,7 @@
 #include "config/scenario.h"
 #include "io/command_server.h"
 #include "runtime/realtime_node.h"
+#include "tests/io/served_node.h"
 
 namespace diffctl {
 namespace {
@@ -53,7 +54,6 @@ class Page {
     std::filesystem::create_directories(root_);
     std::ofstream(root_ / "index.html") << "<!doctype html><title>diffctl test page</title>";
     std::ofstream(root_ / "app.js") << "console.log('x');";
-    scenario_ = LoadScenarioText("config: profiles/rac.yaml\n" + extra_yaml, "web.yaml", kRoot);
     ServerOptions o;
     o.tcp = false;
     o.http = true;
@@ -61,42 +61,20 @@ class Page {
     o.web_root = root_.string();
     o.telemetry_rate_hz = telemetry_rate;
     o.log = [](const std::string&) {};
-    server_ = std::make_unique<CommandServer>(o, scenario_.params);
-    server_->Start();
-    std::atomic<bool> ready{false};
-    node_ = std::thread([this, &ready] {
-      NodeHooks hooks;
-      hooks.on_started = [&](NodePort& port) {
-        server_->SetPort(&port);
-        ready.store(true);
-      };
-      hooks.on_stopping = [&] { server_->SetPort(nullptr); };
-      summary_ = RunRealtimeNode(scenario_, 0.0, nullptr, stop_, {}, &hooks);
-    });
-    while (!ready.load()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    node_ = std::make_unique<test::ServedNode>(
+        LoadScenarioText("config: profiles/rac.yaml\n" + extra_yaml, "web.yaml", kRoot), o);
   }
   ~Page() {
-    Stop();
+    node_.reset();
     std::filesystem::remove_all(root_);
   }
-  const NodeSummary& Stop() {
-    if (node_.joinable()) {
-      stop_.store(true);
-      node_.join();
-      server_->Stop();
-    }
-    return summary_;
-  }
-  int port() const { return server_->http_port(); }
-  const ServerCounters& counters() const { return server_->counters(); }
+  const NodeSummary& Stop() { return node_->Stop(); }
+  int port() const { return node_->server().http_port(); }
+  const ServerCounters& counters() const { return node_->server().counters(); }
 
  private:
   std::filesystem::path root_;
-  Scenario scenario_;
-  std::unique_ptr<CommandServer> server_;
-  std::atomic<bool> stop_{false};
-  std::thread node_;
-  NodeSummary summary_;
+  std::unique_ptr<test::ServedNode> node_;
 };
 
 // A blocking WebSocket client with a read timeout.
