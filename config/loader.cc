@@ -408,26 +408,10 @@ void CheckCrossKeys(const LoadState& st) {
 
 // ---- What this version cannot do yet -----------------------------------------------
 
-// Every value that the schema accepts but this version cannot run yet. Each
-// later issue deletes its lines here (and flips the key's availability in
-// config/schema.cc).
+// Every value that the schema accepts but this scenario cannot run (today:
+// what needs the dynamic plant on the ideal unicycle).
 void RejectNotAvailableYet(const LoadState& st) {
   const Scenario& s = st.scenario;
-  auto fail = [&](std::string_view key, std::string_view why, std::string_view allowed_now) {
-    const auto it = st.set_keys.find(key);
-    const KeySpec* spec = FindKey(key);
-    FailPlain(
-        it != st.set_keys.end() ? std::string_view(it->second.file) : std::string_view(st.file),
-        it != st.set_keys.end() ? it->second.line : 1,
-        std::string(key) + ": not available yet (" + std::string(why) + ") (got " +
-            FormatValue(spec->value, spec->read(s)) + "; allowed now: " + std::string(allowed_now) +
-            ")");
-  };
-  if (s.params.controller.law == TrackingLawForm::kPurePursuit) {
-    fail("controller.law", "the pure-pursuit comparison law arrives with issue 9",
-         "chapter, kanayama");
-  }
-
   // The ideal unicycle has no mass, motors or wheels to hold: what acts on
   // them needs the dynamic plant.
   auto refuse = [&](std::string_view key, std::string_view why, std::string_view allowed) {

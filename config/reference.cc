@@ -90,9 +90,7 @@ effect yet (...)` (restating a default, as `profiles/rac.yaml` does, is
 quiet). Every key is in effect in this version. Likewise the keys of the gain mode
 not chosen (`kx`, `ky`, `kh` under `controller.gains: bandwidth`;
 `bandwidth`, `damping`, `longitudinal_bandwidth`, `schedule_speed_min`
-under `manual`) warn when set to other than their default. One value is
-refused outright until the feature exists: `controller.law: pure_pursuit`
-(issue 9). On the kinematic plant (`plant.model: kinematic`, an ideal
+under `manual`) warn when set to other than their default. On the kinematic plant (`plant.model: kinematic`, an ideal
 unicycle) `plant.mass_scale` and `plant.inertia_scale` other than 1 and the
 events `block_wheel` and `push` are refused: they need `plant.model: dynamic`.
 

@@ -166,6 +166,7 @@ constexpr Availability kGains{5, true, ""};
 constexpr Availability kRealTime{6, true, ""};
 constexpr Availability kServer{7, true, ""};
 constexpr Availability kWatchdog{7, true, ""};
+constexpr Availability kPursuit{9, true, ""};
 constexpr Availability kDynamicPlant{4, true, ""};
 constexpr Availability kOdometryPlant{3, true, ""};
 constexpr Availability kCamera{3, true, ""};
@@ -281,6 +282,12 @@ std::vector<KeySpec> BuildSchema() {
                        "manual: kx, ky, kh as given; bandwidth: scheduled with speed (docs/tuning.md)",
                        kGains,
                        {"manual", "bandwidth"}}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.lookahead_m),
+                      {"controller.lookahead", "m", Closed(0, 10),
+                       "pure_pursuit: L_0 of the lookahead L = L_0 + T_L |v_r|", kPursuit}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.lookahead_time_s),
+                      {"controller.lookahead_time", "s", Closed(0, 100),
+                       "pure_pursuit: T_L of the lookahead L = L_0 + T_L |v_r|", kPursuit}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.kx),
                       {"controller.kx", "1/s", OpenClosed(0, 100), "K_x, along-track gain", kNow}));
   k.push_back(

@@ -137,6 +137,8 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   if (r.reference.track) {
     r.error = ComputePoseError(estimate, r.reference.pose);
     gains_ = GainsAt(design_.schedule, r.reference.twist.v);  // scheduled with v_r
+    gains_.lookahead_m = params_.controller.lookahead_m;
+    gains_.lookahead_time_s = params_.controller.lookahead_time_s;
     const Twist2 raw = TrackingLaw(params_.controller.law, gains_, r.error, r.reference.twist);
     const LimitedTwist limited = LimitTwist(params_.limits, geometry_, raw);
     r.desired = limited.twist;

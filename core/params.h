@@ -70,6 +70,8 @@ struct ControllerParams {
   double kx = 1.0;                      // K_x [1/s]
   double ky = 36.0;                     // K_y [1/m²] (kanayama form: K_y [1/m²] too)
   double kh = 2.4;                      // K_h [1/s] (kanayama form: K_θ [1/m])
+  double lookahead_m = 0.05;            // pure_pursuit: L = lookahead + lookahead_time·|v_r|
+  double lookahead_time_s = 0.5;
   std::optional<double> bandwidth;               // ω_n [rad/s]; nullopt = auto
   std::optional<double> damping;                 // ζ; nullopt = auto
   std::optional<double> longitudinal_bandwidth;  // K_x under `bandwidth` gains [1/s]; nullopt = auto

@@ -5,9 +5,32 @@
 
 namespace diffctl {
 
+namespace {
+
+// The pure-pursuit goal in the robot frame: the reference pose (x_e, y_e,
+// h_e), carried a distance s along its arc of curvature k.
+Twist2 PurePursuit(const TrackingGains& g, const PoseError& e, const Twist2& r, double v) {
+  if (std::abs(r.v) < 1e-9) return {v, r.w + g.kh * std::sin(e.h)};
+  const double s = std::copysign(g.lookahead_m + g.lookahead_time_s * std::abs(r.v), r.v);
+  const double k = r.w / r.v;
+  // Along the arc in the reference's frame: (sin ks / k, (1 − cos ks) / k).
+  const double ks = k * s;
+  const double ax = std::abs(ks) < 1e-6 ? s : std::sin(ks) / k;
+  const double ay = std::abs(ks) < 1e-6 ? 0.5 * k * s * s : (1.0 - std::cos(ks)) / k;
+  const double c = std::cos(e.h), sn = std::sin(e.h);
+  const double gx = e.x + c * ax - sn * ay;
+  const double gy = e.y + sn * ax + c * ay;
+  const double d2 = gx * gx + gy * gy;
+  if (d2 < 1e-12) return {v, r.w};
+  return {v, v * 2.0 * gy / d2};
+}
+
+}  // namespace
+
 Twist2 TrackingLaw(TrackingLawForm form, const TrackingGains& g, const PoseError& e,
                    const Twist2& r) {
   const double v = r.v * std::cos(e.h) + g.kx * e.x;
+  if (form == TrackingLawForm::kPurePursuit) return PurePursuit(g, e, r, v);
   const double w = form == TrackingLawForm::kKanayama
                        ? r.w + r.v * (g.ky * e.y + g.kh * std::sin(e.h))
                        : r.w + g.ky * r.v * e.y + g.kh * std::sin(e.h);

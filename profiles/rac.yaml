@@ -45,6 +45,8 @@ controller:
   kx: 1                                   # [1/s] K_x, along-track gain (gains: manual)
   ky: 36                                  # [1/m²] K_y, cross-track gain (gains: manual)
   kh: 2.4                                 # [1/s] K_h, heading gain (kanayama form: K_θ [1/m]) (gains: manual)
+  lookahead: 0.05                         # [m] pure_pursuit: L_0 of the lookahead L = L_0 + T_L |v_r|
+  lookahead_time: 0.5                     # [s] pure_pursuit: T_L of the lookahead L = L_0 + T_L |v_r|
   bandwidth: auto                         # [rad/s] ω_n of the outer loop under bandwidth gains; auto: from the robot (MATH.md §10 P9)
   damping: auto                           # [-] ζ under bandwidth gains; auto: 1
   longitudinal_bandwidth: auto            # [1/s] K_x under bandwidth gains; auto: ω_n/3 (0.6/T_c on the ideal plant)

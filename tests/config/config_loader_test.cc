@@ -322,9 +322,10 @@ TEST(ConfigLoader, CrossKeyThetaBounds) {
 }
 
 TEST(ConfigLoader, NotAvailableYet) {
-  EXPECT_EQ(ConfigErrorOf("controller:\n  law: pure_pursuit\n"),
-            "profiles/a.yaml:2: controller.law: not available yet (the pure-pursuit comparison law "
-            "arrives with issue 9) (got pure_pursuit; allowed now: chapter, kanayama)");
+  // The pure-pursuit comparison law is in since issue 9.
+  EXPECT_EQ(LoadConfigText("controller:\n  law: pure_pursuit\n  lookahead: 0.1\n", "a.yaml")
+                .controller.law,
+            TrackingLawForm::kPurePursuit);
   // Bandwidth gains are in effect since issue 5.
   EXPECT_NO_THROW(LoadConfigText("controller:\n  gains: bandwidth\n  bandwidth: 3\n", "a.yaml"));
 }

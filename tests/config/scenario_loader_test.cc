@@ -277,10 +277,8 @@ TEST(ScenarioLoader, NotAvailableYetInThePlantAndCamera) {
   EXPECT_NO_THROW(Load(
       "plant:\n  wheel_radius_scale: [1, 1.002]\n  track_width_scale: 1.01\n  wheel_slip_sigma: "
       "0.01\nvision:\n  rate_hz: 30\n  enabled: true\n"));
-  EXPECT_EQ(
-      ScenarioErrorOf("controller:\n  law: pure_pursuit\n"),
-      "scenarios/x.yaml:2: controller.law: not available yet (the pure-pursuit comparison law "
-      "arrives with issue 9) (got pure_pursuit; allowed now: chapter, kanayama)");
+  EXPECT_EQ(Load("controller:\n  law: pure_pursuit\n").params.controller.law,
+            TrackingLawForm::kPurePursuit);
 }
 
 TEST(ScenarioLoader, WarningsForKeysNotInEffect) {
