@@ -14,6 +14,7 @@
 #include "config/scenario.h"
 #include "io/command_server.h"
 #include "io/log_writer.h"
+#include "io/report.h"
 #include "runtime/realtime_node.h"
 
 namespace diffctl {
@@ -126,9 +127,11 @@ int RunRealtime(const RunOptions& o) {
     if (o.quiet) return;
     fmt::print(stderr,
                "t {:7.1f} s  {:<8} estimate ({:+.3f}, {:+.3f}, {:+.3f})  truth ({:+.3f}, {:+.3f})  "
-               "θ̂₁ {:.3g}  overruns {}\n",
+               "θ̂₁ {:.3g}  overruns {}{}\n",
                s.t_s, MotionModeName(s.mode), s.estimate.x, s.estimate.y, s.estimate.h, s.truth.x,
-               s.truth.y, s.theta[0], s.overruns);
+               s.truth.y, s.theta[0], s.overruns,
+               s.mode == MotionMode::kHalted ? fmt::format("  ({})", HaltReasonName(s.halt_reason))
+                                             : std::string());
   };
   const NodeSummary sum = RunRealtimeNode(scenario, o.duration_s, log.get(), g_stop, status, &hooks);
   if (server) server->Stop();
@@ -172,13 +175,7 @@ int RunRealtime(const RunOptions& o) {
 
   // The summary goes to --summary, or beside the log as its companion (X.csv → X.json).
   std::string summary_path = o.summary_path;
-  if (summary_path.empty() && !o.log_path.empty()) {
-    const std::size_t dot = o.log_path.rfind('.');
-    summary_path = (dot == std::string::npos || o.log_path.find('/', dot) != std::string::npos
-                        ? o.log_path
-                        : o.log_path.substr(0, dot)) +
-                   ".json";
-  }
+  if (summary_path.empty() && !o.log_path.empty()) summary_path = CompanionSummaryPath(o.log_path);
   if (!summary_path.empty()) {
     nlohmann::ordered_json j;
     j["wall_s"] = sum.wall_s;
