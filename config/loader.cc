@@ -820,7 +820,8 @@ void ApplyOverride(LoadState* st, const std::string& assignment) {
                                         [](const std::string& p) { return p.empty(); });
   if (!well_formed) {
     FailPlain(origin, 0,
-              "expected SECTION.KEY=VALUE, e.g. controller.adaptive=false or plant.mass_scale=1.5");
+              "expected SECTION.KEY=VALUE, e.g. controller.adaptive=false or plant.mass_scale=1.5 "
+              "(in a scenario also duration, seed, commands or events=VALUE)");
   }
   YAML::Node value;
   try {
@@ -883,6 +884,33 @@ Scenario LoadScenario(const std::string& text, const std::string& name,
     st.scenario.config_path = path;
   }
 
+  // `--set duration=S`, `seed=N`, `commands=[...]`, `events=[...]` replace the
+  // file's top-level key (e.g. `--set 'events=[]'` runs a scenario without
+  // its disturbances); the rest are section keys, applied below.
+  std::vector<std::string> section_overrides;
+  for (const std::string& assignment : overrides) {
+    const std::size_t eq = assignment.find('=');
+    const std::string key = assignment.substr(0, eq);
+    if (eq == std::string::npos ||
+        (key != "duration" && key != "seed" && key != "commands" && key != "events")) {
+      section_overrides.push_back(assignment);
+      continue;
+    }
+    YAML::Node value;
+    try {
+      value = YAML::Load(assignment.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      FailPlain("--set " + assignment, 0, "the value is not YAML: " + std::string(e.msg));
+    }
+    auto it = std::find_if(entries.begin(), entries.end(),
+                           [&](const auto& e) { return e.first.Scalar() == key; });
+    if (it != entries.end()) {
+      it->second = value;
+    } else {
+      entries.emplace_back(YAML::Node(key), value);
+    }
+  }
+
   std::vector<std::string_view> top = {"duration", "seed", "config"};
   for (std::string_view section : SectionNames(KeyScope::kConfig)) top.push_back(section);
   for (std::string_view section : SectionNames(KeyScope::kScenario)) top.push_back(section);
@@ -924,7 +952,7 @@ Scenario LoadScenario(const std::string& text, const std::string& name,
       FailPlain(name, line, "unknown key '" + k + "' (known top-level keys: " + Join(top) + ")");
     }
   }
-  for (const std::string& assignment : overrides) ApplyOverride(&st, assignment);
+  for (const std::string& assignment : section_overrides) ApplyOverride(&st, assignment);
 
   CheckCrossKeys(st);
   if (commands.IsDefined()) ParseCommands(&st, commands, commands_line);

@@ -748,7 +748,7 @@ void Planner::OnArrival(int index, const Pose2& estimate, double t_s) {
 }
 
 void Planner::Retry(int index, const Pose2& estimate, double t_s) {
-  if (planner_.mode != PlannerMode::kGhost || !target_.active || index != target_.index) return;
+  if (!target_.active || index != target_.index) return;
   const bool legs =
       command_.type == CommandType::kSetPoint || command_.type == CommandType::kSetTrajectory;
   if (!legs || mode_ == MotionMode::kHalted || mode_ == MotionMode::kIdle) return;

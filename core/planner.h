@@ -111,9 +111,10 @@ class Planner {
   void OnArrival(int index, const Pose2& estimate, double t_s);
 
   /// The supervisor saw the ghost finish leg `index` but not the robot
-  /// arrive: in ghost mode the leg is planned again from the estimate (turn,
-  /// line, final heading), so that a lateral error left in hold is driven
-  /// out. The chapter mode keeps its own rules (no effect).
+  /// arrive, or saw the robot miss the target: the leg is planned again from
+  /// the estimate (turn, line, final heading), so that a lateral error left
+  /// in hold is driven out; in chapter mode (legs without an end) a robot
+  /// that went by the target turns back to it instead of driving on.
   void Retry(int index, const Pose2& estimate, double t_s);
 
   MotionMode mode() const { return mode_; }

@@ -47,6 +47,24 @@ SupervisorDecision Supervisor::Step(const SupervisorInput& in) {
     if (passed) ++counters_.pass_bys;
     return out;
   }
+  // Chapter mode's legs have no end (S = ∞): a robot that went by the target
+  // wider than pass_by_distance would drive on for ever. Once it is that far
+  // beyond the target, re-plan the leg from where it is (turn back, go
+  // again; at most kMaxRetries times, kMissSettle_s apart), then halt.
+  if (!target.ghost_arrived && x_e < -params_.pass_by_distance_m &&
+      (retries_ == 0 || in.t_s - retry_from_t_s_ > kMissSettle_s)) {
+    if (retries_ < kMaxRetries) {
+      out.retry = true;
+      ++retries_;
+      ++counters_.retries;
+      retry_from_t_s_ = in.t_s;
+    } else {
+      out.abort = true;
+      ++counters_.aborts;
+      confirmed_index_ = target.index;  // report once
+    }
+    return out;
+  }
   // The ghost finished the leg a while ago and the robot is not there:
   // re-plan the leg from where the robot is, a few times.
   if (target.ghost_arrived && retries_ < kMaxRetries &&

@@ -42,6 +42,7 @@ class Supervisor {
  public:
   static constexpr double kRetrySettle_s = 1.0;
   static constexpr int kMaxRetries = 3;
+  static constexpr double kMissSettle_s = 4.0;  // between re-plans after a miss (time to turn back)
 
   explicit Supervisor(const SupervisorParams& params) : params_(params) {}
 
@@ -53,6 +54,9 @@ class Supervisor {
   /// wheel would stay off: when the ghost has finished a leg and the robot is
   /// not there kRetrySettle_s later, the leg is re-planned from the estimate
   /// (at most kMaxRetries times); after arrival_timeout the robot is halted.
+  /// A leg that never ends (chapter mode, S = ∞) and a robot more than
+  /// pass_by_distance beyond its target (it missed it) are re-planned the
+  /// same way, kMissSettle_s apart, and then halted: it never drives on.
   SupervisorDecision Step(const SupervisorInput& in);
 
   const SupervisorCounters& counters() const { return counters_; }

@@ -224,6 +224,32 @@ TEST(ScenarioLoader, SetOverridesGoOverTheFileAndAreChecked) {
               StartsWith("--set controller.adaptive=maybe: controller.adaptive: expected true or false"));
 }
 
+TEST(ScenarioLoader, SetReplacesTopLevelKeys) {
+  const std::string text =
+      "duration: 10\nseed: 3\ncommands:\n  - {t: 0, cmd: halt}\n"
+      "events:\n  - {t: 1, duration: 2, event: vision_blackout}\n";
+  auto load = [&](std::vector<std::string> sets) {
+    return LoadScenarioText(text, kName, "scenarios", sets);
+  };
+  ASSERT_EQ(load({}).events.size(), 1u);
+  const Scenario s = load({"events=[]", "duration=2.5", "seed=9"});
+  EXPECT_TRUE(s.events.empty());  // the scenario without its disturbances
+  EXPECT_EQ(s.duration_s, 2.5);
+  EXPECT_EQ(s.seed, 9u);
+  EXPECT_EQ(s.commands.size(), 1u);  // untouched
+  const Scenario c = load({"commands=[{t: 0, cmd: set_velocity, v: 0.1, angle: 0}]"});
+  ASSERT_EQ(c.commands.size(), 1u);
+  EXPECT_EQ(c.commands[0].t_s, 0.0);
+  // A key the file lacks is added.
+  const std::vector<std::string> add = {"events=[{t: 0.5, duration: 0.1, event: vision_blackout}]"};
+  EXPECT_EQ(LoadScenarioText("duration: 1\n", kName, "scenarios", add).events.size(), 1u);
+  // Checked like the file's own keys.
+  EXPECT_THAT(ErrorOf([&] { load({"duration=-1"}); }), HasSubstr("duration: out of range"));
+  EXPECT_THAT(ErrorOf([&] { load({"events=[{t: 0, event: nosuch}]"}); }), HasSubstr("nosuch"));
+  EXPECT_THAT(ErrorOf([&] { load({"events=[1"}); }),
+              StartsWith("--set events=[1: the value is not YAML"));
+}
+
 TEST(ScenarioLoader, AllOrNothing) {
   Scenario s;
   s.duration_s = 3.0;

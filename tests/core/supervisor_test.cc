@@ -96,6 +96,29 @@ TEST(SupervisorTest, RetriesTheLegWhenTheGhostArrivedButTheRobotDidNot) {
   EXPECT_EQ(sup.counters().aborts, 0);
 }
 
+TEST(SupervisorTest, AMissedTargetIsRetriedThenAborted) {
+  // Chapter mode: the leg has no end (the ghost never arrives). The robot
+  // went by the target 8 cm aside and is now 6 cm beyond it: x_eᵀ < −0.05.
+  SupervisorParams p;
+  p.arrival_timeout_s = 100.0;
+  Supervisor sup(p);
+  SupervisorInput in = AtTarget(1.06, 0.08, 0.0);
+  EXPECT_FALSE(sup.Step(AtTarget(0.9, 0.08, 0.0)).retry);  // not yet beyond
+  int retries = 0, aborts = 0;
+  for (int k = 0; k < 200; ++k) {  // 20 s at the supervisor's 0.1 s, still missed
+    in.t_s = 1.0 + 0.1 * k;
+    const SupervisorDecision d = sup.Step(in);
+    retries += d.retry;
+    aborts += d.abort;
+    EXPECT_FALSE(d.arrived);
+  }
+  EXPECT_EQ(retries, Supervisor::kMaxRetries);  // kMissSettle_s apart
+  EXPECT_EQ(aborts, 1);                         // then halted, once
+  // Within pass_by_distance it is a pass-by arrival, not a miss.
+  Supervisor near(p);
+  EXPECT_TRUE(near.Step(AtTarget(1.03, 0.0, 0.0)).arrived);
+}
+
 TEST(SupervisorTest, NewCommandResetsAndSkippedTargetsAreCounted) {
   Supervisor sup(SupervisorParams{});
   SupervisorInput in = AtTarget(0.0, 0.0, 0.0);
