@@ -6,6 +6,11 @@ seed: 1
 config: profiles/rac.yaml
 plant:
   model: dynamic
+  # A robot as built (MATH.md §7.1): wheel radii off by ±0.2 %, the track by 1 %,
+  # and a little slip; the bias filter learns them from the camera.
+  wheel_radius_scale: [1.002, 0.998]
+  track_width_scale: 1.01
+  wheel_slip_sigma: 0.002
 commands:
   - {t: 0.0, cmd: set_velocity, v: 0.2, angle: 0.0}
   - {t: 4.0, cmd: set_velocity, v: 0.2, angle: 1.3}

@@ -47,8 +47,8 @@ const double kHeadingBound_rad = kCount_m / 0.07;
 TEST(ScenarioRuns, EveryDemoRunsCleanly) {
   for (const char* file :
        {"scenarios/demo/figure_eight.yaml", "scenarios/demo/straight_offset.yaml",
-        "scenarios/demo/square_trajectory.yaml", "scenarios/demo/velocity_sequence.yaml",
-        "scenarios/demo/set_point_chapter.yaml"}) {
+        "scenarios/demo/square_trajectory.yaml", "scenarios/chapter/set_velocity_sequence.yaml",
+        "scenarios/chapter/set_point.yaml"}) {
     const Scenario s = LoadScenarioFile(kRoot + "/" + file);
     EXPECT_TRUE(s.warnings.empty()) << file;
     const RunSummary r = RunLockstep(s, nullptr);
@@ -64,8 +64,8 @@ TEST(ScenarioRuns, EveryDemoRunsCleanly) {
 
 TEST(ScenarioRuns, SameScenarioSameRun) {
   MemorySink a, b;
-  RunFile("scenarios/demo/velocity_sequence.yaml", &a);
-  RunFile("scenarios/demo/velocity_sequence.yaml", &b);
+  RunFile("scenarios/chapter/set_velocity_sequence.yaml", &a);
+  RunFile("scenarios/chapter/set_velocity_sequence.yaml", &b);
   ASSERT_EQ(a.rows.size(), b.rows.size());
   for (size_t i = 0; i < a.rows.size(); ++i) {
     for (size_t j = 0; j < a.rows[i].size(); ++j) {
@@ -142,7 +142,9 @@ TEST(ScenarioRuns, OffsetStartConvergesOntoTheLine) {
 TEST(ScenarioRuns, ChapterModeArrivesByTheSupervisor) {
   // Chapter planner mode: points jump, the supervisor decides arrival within
   // d_arr = 16 mm and the robot then holds at the target.
-  const RunSummary r = RunFile("scenarios/demo/set_point_chapter.yaml");
+  const std::vector<std::string> no_cable = {"events=[]"};
+  const RunSummary r = RunLockstep(
+      LoadScenarioFile(kRoot + "/scenarios/chapter/set_point.yaml", no_cable), nullptr);
   EXPECT_EQ(r.arrivals, 1);
   EXPECT_EQ(r.final_mode, "hold");
   EXPECT_LT(r.final_position_error_m, 0.016);
