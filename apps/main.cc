@@ -1,13 +1,17 @@
 // diffctl: the command-line interface. Subcommands only wire parts together.
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
+#include <stdexcept>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -15,6 +19,7 @@
 #include <CLI/CLI.hpp>
 
 #include "config/scenario.h"
+#include "apps/progress.h"
 #include "apps/report.h"
 #include "apps/rt_bench.h"
 #include "apps/replay.h"
@@ -28,66 +33,130 @@
 
 namespace {
 
-// Runs the scenario with `seeds` consecutive seeds (from its own) on all
-// cores and returns, for every numeric field of the summary, its mean, min
-// and max over the runs, and the runs' seeds.
-nlohmann::ordered_json RunSeeds(const diffctl::Scenario& scenario, int seeds) {
-  std::vector<nlohmann::ordered_json> results(static_cast<size_t>(seeds));
-  std::atomic<int> next{0};
+struct SimOptions {
+  std::string scenario_path;
+  std::vector<std::string> overrides;
+  std::string log_path, summary_path;
+  bool quiet = false;
+  int seeds = 0;  // 0: one ordinary run; N >= 1 (--seeds N): N runs and their spread
+  int jobs = 0;   // 0: all cores
+  bool progress = false, no_progress = false;
+};
+
+// Mean, min, max, sample standard deviation and median of one metric over
+// the runs, in this key order (scripts read the first three by position).
+// A run without the metric (null) makes mean, std and median null; std is
+// null for a single run too.
+nlohmann::ordered_json Spread(std::vector<double> v) {
+  const auto n = static_cast<double>(v.size());
+  double sum = 0.0, lo = INFINITY, hi = -INFINITY;
+  bool missing = false;
+  for (const double x : v) {
+    sum += x;
+    lo = std::min(lo, x);
+    hi = std::max(hi, x);
+    missing = missing || std::isnan(x);
+  }
+  const double mean = sum / n;
+  double ss = 0.0;
+  for (const double x : v) ss += (x - mean) * (x - mean);
+  const double sd = v.size() > 1 ? std::sqrt(ss / (n - 1.0)) : NAN;  // undefined for one run
+  double median = NAN;
+  if (!missing) {
+    std::sort(v.begin(), v.end());
+    const std::size_t m = v.size() / 2;
+    median = v.size() % 2 == 1 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+  }
+  return {{"mean", mean}, {"min", lo}, {"max", hi}, {"std", sd}, {"median", median}};
+}
+
+// Runs the scenario with `seeds` consecutive seeds (from its own) on `jobs`
+// threads (0: all cores) and returns, for every top-level numeric field of
+// the summary, its spread over the runs (Spread), and the runs' seeds.
+// Results are indexed by seed, so they do not depend on the threads.
+nlohmann::ordered_json RunSeeds(const diffctl::Scenario& scenario, int seeds, int jobs,
+                                diffctl::ProgressBar* bar) {
+  const auto count = static_cast<size_t>(seeds);
+  std::vector<nlohmann::ordered_json> results(count);
+  std::vector<std::exception_ptr> errors(count);
+  std::atomic<int> next{0}, done{0};
   auto work = [&] {
     for (int i = next++; i < seeds; i = next++) {
-      diffctl::Scenario s = scenario;
-      s.seed = scenario.seed + static_cast<std::uint64_t>(i);
-      results[static_cast<size_t>(i)] = diffctl::SummaryToJson(diffctl::RunLockstep(s, nullptr));
+      try {
+        diffctl::Scenario s = scenario;
+        s.seed = scenario.seed + static_cast<std::uint64_t>(i);
+        results[static_cast<size_t>(i)] = diffctl::SummaryToJson(diffctl::RunLockstep(s, nullptr));
+      } catch (...) {
+        errors[static_cast<size_t>(i)] = std::current_exception();
+      }
+      bar->Update(++done, seeds);
     }
   };
-  const unsigned workers = std::max(
-      1u, std::min<unsigned>(std::thread::hardware_concurrency(), static_cast<unsigned>(seeds)));
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  const unsigned workers = std::min<unsigned>(jobs > 0 ? static_cast<unsigned>(jobs) : cores,
+                                              static_cast<unsigned>(seeds));
   std::vector<std::thread> threads;
   for (unsigned w = 0; w < workers; ++w) threads.emplace_back(work);
   for (std::thread& t : threads) t.join();
+  bar->Finish();
+  for (size_t i = 0; i < count; ++i) {  // the lowest failing seed's error, whatever the threads did
+    if (!errors[i]) continue;
+    try {
+      std::rethrow_exception(errors[i]);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(fmt::format("seed {}: {}", scenario.seed + i, e.what()));
+    }
+  }
   nlohmann::ordered_json out;
   out["runs"] = seeds;
   out["seeds"] = {scenario.seed, scenario.seed + static_cast<std::uint64_t>(seeds) - 1};
   for (const auto& [key, value] : results.front().items()) {
-    if (!value.is_number()) continue;
-    double sum = 0.0, lo = INFINITY, hi = -INFINITY;
-    for (const auto& r : results) {
-      const double v = r[key].is_number() ? r[key].get<double>() : NAN;
-      sum += v;
-      lo = std::min(lo, v);
-      hi = std::max(hi, v);
-    }
-    out[key] = {{"mean", sum / seeds}, {"min", lo}, {"max", hi}};
+    if (!value.is_number()) continue;  // nested objects and arrays are left out
+    std::vector<double> v;
+    v.reserve(count);
+    for (const auto& r : results) v.push_back(r[key].is_number() ? r[key].get<double>() : NAN);
+    out[key] = Spread(std::move(v));
   }
   return out;
 }
 
-int RunSim(const std::string& scenario_path, const std::vector<std::string>& overrides,
-           const std::string& log_path, const std::string& summary_path, bool quiet, int seeds) {
-  const diffctl::Scenario scenario = diffctl::LoadScenarioFile(scenario_path, overrides);
+int RunSim(const SimOptions& o) {
+  const diffctl::Scenario scenario = diffctl::LoadScenarioFile(o.scenario_path, o.overrides);
   for (const std::string& w : scenario.warnings) fmt::print(stderr, "diffctl: note: {}\n", w);
-  if (seeds > 1) {
-    if (!log_path.empty()) throw std::runtime_error("--log writes one run: not with --seeds");
-    const std::string json = RunSeeds(scenario, seeds).dump(2);
-    if (!summary_path.empty()) {
-      std::ofstream out(summary_path);
+  diffctl::ProgressMode progress_mode = diffctl::ProgressMode::kAuto;  // a terminal, over 0.3 s
+  if (o.progress) {
+    progress_mode = diffctl::ProgressMode::kOn;
+  } else if (o.no_progress || o.quiet) {
+    progress_mode = diffctl::ProgressMode::kOff;
+  }
+  if (o.seeds >= 1) {
+    if (!o.log_path.empty()) throw std::runtime_error("--log writes one run: not with --seeds");
+    diffctl::ProgressBar bar(progress_mode, diffctl::ProgressUnit::kRuns);
+    const std::string json = RunSeeds(scenario, o.seeds, o.jobs, &bar).dump(2);
+    if (!o.summary_path.empty()) {
+      std::ofstream out(o.summary_path);
       out << json << '\n';
       if (!out)
-        throw std::runtime_error(fmt::format("cannot write the summary '{}'", summary_path));
+        throw std::runtime_error(fmt::format("cannot write the summary '{}'", o.summary_path));
     }
-    if (!quiet) std::cout << json << '\n';
+    if (!o.quiet) std::cout << json << '\n';
     return 0;
   }
   // The log is formatted and written on a second thread beside the run.
   std::unique_ptr<diffctl::CsvLogWriter> log;
   std::unique_ptr<diffctl::BackgroundSink> background;
-  if (!log_path.empty()) {
-    log = std::make_unique<diffctl::CsvLogWriter>(log_path);
+  if (!o.log_path.empty()) {
+    log = std::make_unique<diffctl::CsvLogWriter>(o.log_path);
     background = std::make_unique<diffctl::BackgroundSink>(log.get());
   }
-  const diffctl::RunSummary summary = diffctl::RunLockstep(scenario, background.get());
-  if (!quiet) {  // the gains chosen, once (the whole reasoning is in the summary)
+  diffctl::ProgressBar bar(progress_mode, diffctl::ProgressUnit::kSimSeconds);
+  diffctl::LockstepOptions hooks;
+  if (bar.enabled()) {  // no hook at all otherwise
+    hooks.progress = [&bar](double sim_s, double total_s) { bar.Update(sim_s, total_s); };
+  }
+  const diffctl::RunSummary summary = diffctl::RunLockstep(scenario, background.get(), hooks);
+  bar.Finish();
+  if (!o.quiet) {  // the gains chosen, once (the whole reasoning is in the summary)
     for (const std::string& line : summary.gain_design) {
       if (line.starts_with("ω_n =") || line.starts_with("gains:")) {
         fmt::print(stderr, "diffctl: gains: {}\n", line);
@@ -98,14 +167,28 @@ int RunSim(const std::string& scenario_path, const std::vector<std::string>& ove
   }
   if (log) log->Close();
   const std::string json = diffctl::SummaryToJson(summary).dump(2);
-  if (!summary_path.empty()) {
-    std::ofstream out(summary_path);
+  if (!o.summary_path.empty()) {
+    std::ofstream out(o.summary_path);
     out << json << '\n';
-    if (!out) throw std::runtime_error(fmt::format("cannot write the summary '{}'", summary_path));
+    if (!out)
+      throw std::runtime_error(fmt::format("cannot write the summary '{}'", o.summary_path));
   }
-  if (!quiet) std::cout << json << '\n';
+  if (!o.quiet) std::cout << json << '\n';
   for (const std::string& r : summary.rejections) fmt::print(stderr, "diffctl: rejected: {}\n", r);
   return 0;
+}
+
+// An option's count, 1..max, with an error that says what it counts.
+CLI::Validator CountOf(const std::string& what, int max) {
+  return CLI::Validator(
+      [what, max](std::string& value) -> std::string {
+        int n = 0;
+        const char* end = value.data() + value.size();
+        const auto [p, ec] = std::from_chars(value.data(), end, n);
+        if (ec == std::errc() && p == end && n >= 1 && n <= max) return {};
+        return fmt::format("{} must be a whole number from 1 to {}, got '{}'", what, max, value);
+      },
+      fmt::format("INT in [1 - {}]", max));
 }
 
 }  // namespace
@@ -118,27 +201,46 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("diffctl ") + DIFFCTL_VERSION);
   app.require_subcommand(1);
 
-  std::string scenario_path, log_path, summary_path;
-  bool quiet = false;
-  int seeds = 1;
-  std::vector<std::string> overrides;
+  SimOptions sim_options;
   CLI::App* sim = app.add_subcommand("sim",
                                      "Run a scenario in lockstep (simulated time, deterministic) "
                                      "and print its summary as JSON.");
-  sim->add_option("scenario", scenario_path, "Scenario file (YAML, see docs/config.md)")
+  sim->add_option("scenario", sim_options.scenario_path, "Scenario file (YAML, see docs/config.md)")
       ->required()
       ->check(CLI::ExistingFile);
-  sim->add_option("--log", log_path, "Write the per-cycle log (CSV, DESIGN.md §7) to FILE.csv");
-  sim->add_option("--summary", summary_path, "Write the summary (JSON, DESIGN.md §8) to FILE.json");
-  sim->add_option("--set", overrides,
-                  "Override a key of the scenario or its config, SECTION.KEY=VALUE (VALUE in YAML), "
-                  "e.g. --set controller.adaptive=false --set plant.mass_scale=1.5; repeatable, "
-                  "applied after the file, checked like the file");
-  sim->add_flag("-q,--quiet", quiet, "Do not print the summary on stdout");
-  sim->add_option("--seeds", seeds,
-                  "Run N consecutive seeds (from the scenario's) on all cores and summarise each "
-                  "metric by its mean, min and max")
-      ->check(CLI::Range(1, 100000));
+  sim->add_option("--log", sim_options.log_path,
+                  "Write the per-cycle log (CSV, DESIGN.md §7) to FILE.csv");
+  sim->add_option("--summary", sim_options.summary_path,
+                  "Write the summary (JSON, DESIGN.md §8) to FILE.json");
+  sim->add_option(
+      "--set", sim_options.overrides,
+      "Override a key of the scenario or its config, SECTION.KEY=VALUE (VALUE in YAML), "
+      "e.g. --set controller.adaptive=false --set plant.mass_scale=1.5; also the top-level "
+      "duration, seed, commands and events, which replace the file's (--set 'events=[]': "
+      "without its disturbances); repeatable, applied after the file, checked like the file");
+  sim->add_flag("-q,--quiet", sim_options.quiet,
+                "Do not print the summary on stdout (nor the gains on stderr); no progress bar "
+                "unless --progress");
+  sim->add_option("--seeds", sim_options.seeds,
+                  "Run N consecutive seeds (from the scenario's) in parallel and summarise each "
+                  "top-level numeric metric by its mean, min, max, std (sample standard deviation) "
+                  "and median over the runs; nested fields (ekf_final_bias.*, "
+                  "ekf_final_bias_sigma.*, theta_final, final_pose) are left out; std is null "
+                  "for N = 1. Not with --log")
+      ->check(CountOf("the number of runs", 100000));
+  sim->add_option("--jobs", sim_options.jobs,
+                  "With --seeds: run at most J seeds at a time (default: all cores); the results "
+                  "do not depend on it")
+      ->check(CountOf("the number of threads", 4096));
+  CLI::Option* progress_flag =
+      sim->add_flag("--progress", sim_options.progress,
+                    "Always show progress on stderr: simulated time done/total, percent, "
+                    "realtime factor and ETA (with --seeds: runs done/N). On a terminal one line "
+                    "redrawn at most 10 times a second, otherwise plain lines, at most one a "
+                    "second, and the final one (100 %). Default: only when stderr is a terminal, "
+                    "the run takes over 0.3 s and not -q");
+  sim->add_flag("--no-progress", sim_options.no_progress, "Never show progress")
+      ->excludes(progress_flag);
 
   diffctl::TuneOptions tune_options;
   CLI::App* tune = app.add_subcommand(
@@ -294,7 +396,7 @@ int main(int argc, char** argv) {
       rt_options.lock_memory = !no_mlock;
       return diffctl::RunRtBench(rt_options);
     }
-    if (sim->parsed()) return RunSim(scenario_path, overrides, log_path, summary_path, quiet, seeds);
+    if (sim->parsed()) return RunSim(sim_options);
     if (check->parsed()) {
       if (check_config) {
         diffctl::LoadConfigFile(check_path);

@@ -1,13 +1,11 @@
 #include "apps/tune.h"
 
-#include <unistd.h>
-
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 
 #include <fmt/format.h>
 
+#include "apps/progress.h"
 #include "config/scenario.h"
 #include "core/gain_design.h"
 #include "runtime/lockstep.h"
@@ -30,15 +28,6 @@ void PrintPrediction(const StepPrediction& p, const char* title) {
              "{:.3g} s, {} clamped cycles\n",
              Ms(p.sampled_settle_s), Mm(p.sampled_overshoot_m), Mm(p.sampled_rms_y_m),
              p.duration_s, p.sampled_saturated_cycles);
-}
-
-void ProgressBar(int done, int total) {
-  constexpr int kWidth = 40;
-  const int filled = total > 0 ? kWidth * done / total : kWidth;
-  fmt::print(stderr, "\r  [{}{}] {}/{} runs", std::string(static_cast<size_t>(filled), '#'),
-             std::string(static_cast<size_t>(kWidth - filled), '.'), done, total);
-  if (done == total) fmt::print(stderr, "\n");
-  std::fflush(stderr);
 }
 
 }  // namespace
@@ -102,10 +91,12 @@ int RunTune(const TuneOptions& o) {
 
   GainSearchOptions so;
   so.seeds = o.seeds;
-  if (isatty(STDERR_FILENO)) so.progress = ProgressBar;
+  ProgressBar bar(ProgressMode::kAuto, ProgressUnit::kRuns);  // a terminal, a search over 0.3 s
+  so.progress = [&bar](int done, int total) { bar.Update(done, total); };
   fmt::print("search over ω_n in [0.5, 1.5] × {:.4g} rad/s and ζ in [0.7, 1.4] on {}, {} seed(s):\n",
              design.schedule.omega_n, o.scenario_path, so.seeds);
   const GainSearchResult r = SearchGains(scenario, so);
+  bar.Finish();
   fmt::print("  {:>8}  {:>5}  {:>12}  {:>9}  {:>10}\n", "ω_n", "ζ", "RMS", "saturated", "cost");
   const std::size_t shown = std::min<std::size_t>(8, r.ranked.size());
   for (std::size_t i = 0; i < shown; ++i) {

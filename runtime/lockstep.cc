@@ -48,6 +48,10 @@ GainContext GainContextOf(const Scenario& scenario) {
 }
 
 RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
+  return RunLockstep(scenario, sink, LockstepOptions{});
+}
+
+RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink, const LockstepOptions& options) {
   const Params& params = scenario.params;
   const double rate = params.runtime.physics_rate_hz;
   const double dt = 1.0 / rate;
@@ -56,6 +60,11 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   const std::int64_t supervisor_every =
       StepsPer(params.supervisor.period_s, rate, "supervisor.period");
   const auto total_steps = static_cast<std::int64_t>(std::llround(scenario.duration_s * rate));
+  // The progress hook only reads the time (the same expression as the loop's t).
+  const bool report_progress = static_cast<bool>(options.progress);
+  const std::int64_t progress_every = std::max<std::int64_t>(1, options.progress_every_cycles);
+  const double total_s = static_cast<double>(total_steps) / rate;
+  std::int64_t to_progress = progress_every;
 
   ControlCycle cycle(params, GainContextOf(scenario));
   Supervisor supervisor(params.supervisor);
@@ -207,6 +216,10 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
         ++nees_n;
       }
       if (sink != nullptr) sink->OnCycle(r, truth, xt);
+      if (report_progress && --to_progress == 0) {
+        to_progress = progress_every;
+        if (n < total_steps) options.progress(t, total_s);  // the last one comes after the loop
+      }
     }
     if (to_supervisor-- == 0) {
       to_supervisor = supervisor_every - 1;
@@ -230,6 +243,7 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink) {
   }
   if (sink != nullptr) sink->Finish();
   const auto wall_end = std::chrono::steady_clock::now();
+  if (report_progress) options.progress(total_s, total_s);
 
   summary.wall_s = std::chrono::duration<double>(wall_end - wall_start).count();
   summary.sim_s = static_cast<double>(total_steps) * dt;

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -92,9 +93,23 @@ struct RunSummary {
   std::vector<std::string> gain_design; // the outer gains and how they were chosen (DescribeDesign)
 };
 
+/// Optional hooks of a run; none of them changes its results (the summary
+/// but wall_s and realtime_factor is the same bit for bit with and without).
+struct LockstepOptions {
+  /// Called on the run's thread with the simulated time done [s] and the
+  /// run's total (the scenario's duration on the physics grid): after every
+  /// `progress_every_cycles`-th control cycle, and once after the last cycle
+  /// (after the sink's Finish) with sim_s == total_s; sim_s increases
+  /// strictly from call to call. Empty: never called, at no cost. May throw
+  /// (the run stops, the exception propagates).
+  std::function<void(double sim_s, double total_s)> progress;
+  std::int64_t progress_every_cycles = 100;  // values below 1 count as 1
+};
+
 /// Runs a scenario in lockstep. `sink` may be null. Throws ConfigError when
 /// the scenario's periods are not on the physics grid.
 RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink);
+RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink, const LockstepOptions& options);
 
 /// What the scenario's gains drive (core/gain_design.h): the ideal unicycle
 /// when plant.model is kinematic, a noisy pose unless plant.perfect_state or

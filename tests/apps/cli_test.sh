@@ -51,6 +51,45 @@ check "check --config accepts rac.yaml" "[ $? -eq 0 ]"
 check "sim --set runs" "[ $? -eq 0 ] && grep -q '\"rms_cross_track_m\"' '$tmp/set.json'"
 "$bin" sim scenarios/demo/straight_offset.yaml --set controller.kx=-1 > "$tmp/out" 2> "$tmp/err"
 check "sim --set with a bad value exits non-zero and names the key" "[ $? -ne 0 ] && grep -q -- '--set controller.kx=-1: controller.kx: out of range' '$tmp/err'"
+# sim --seeds N: each top-level metric's spread over the runs.
+spread_ok() {  # file, key: mean, min, max, std and median, min <= median, mean <= max, std >= 0
+  awk -v key="\"$2\":" '$1 == key && $2 == "{" {f = 1; next}
+    f && /^  }/ {f = 0}
+    f {gsub(/[",:]/, ""); v[$1] = $2; n[$1] = 1}
+    END {exit !(n["mean"] && n["min"] && n["max"] && n["std"] && n["median"] &&
+                v["min"] + 0 <= v["mean"] + 0 && v["mean"] + 0 <= v["max"] + 0 &&
+                v["min"] + 0 <= v["median"] + 0 && v["median"] + 0 <= v["max"] + 0 && v["std"] + 0 >= 0)}' "$1"
+}
+"$bin" sim scenarios/demo/straight_offset.yaml --seeds 3 > "$tmp/seeds.json" 2> "$tmp/err"
+check "sim --seeds 3 exits 0 with 3 runs" "[ $? -eq 0 ] && grep -q '\"runs\": 3' '$tmp/seeds.json'"
+check "sim --seeds 3: rms_cross_track_m has mean, min, max, std, median in order" "spread_ok '$tmp/seeds.json' rms_cross_track_m"
+check "sim --seeds 3: the keys come mean, min, max first (./dev bench reads them by position)" "grep -A3 '\"rms_cross_track_m\": {' '$tmp/seeds.json' | tr -d ' ' | cut -d: -f1 | tr '\n' ' ' | grep -q '\"rms_cross_track_m\" \"mean\" \"min\" \"max\"'"
+check "sim --seeds 3: a constant metric has std 0" "grep -A4 '\"physics_steps\": {' '$tmp/seeds.json' | grep -q '\"std\": 0.0'"
+check "sim --seeds: no bar when stderr is not a terminal" "! grep -q '%' '$tmp/err'"
+"$bin" sim scenarios/demo/straight_offset.yaml --seeds 3 --jobs 1 > "$tmp/seeds1.json" 2> /dev/null
+check "sim --seeds --jobs 1 gives the same spread" "[ $? -eq 0 ] && [ \"\$(grep -A5 '\"rms_cross_track_m\"' '$tmp/seeds.json')\" = \"\$(grep -A5 '\"rms_cross_track_m\"' '$tmp/seeds1.json')\" ]"
+"$bin" sim scenarios/demo/straight_offset.yaml --seeds 3 --progress -q > "$tmp/out" 2> "$tmp/err"
+check "sim --seeds --progress counts the runs to 100 %" "[ $? -eq 0 ] && [ ! -s '$tmp/out' ] && grep '%' '$tmp/err' | tail -1 | grep -q '3/3 runs  100 %'"
+"$bin" sim scenarios/demo/straight_offset.yaml --seeds 1 > "$tmp/out" 2> /dev/null
+check "sim --seeds 1 is a batch of one run (std null)" "[ $? -eq 0 ] && grep -q '\"runs\": 1' '$tmp/out' && grep -A4 '\"rms_cross_track_m\": {' '$tmp/out' | grep -q '\"std\": null'"
+for n in 0 -2; do
+  "$bin" sim scenarios/demo/straight_offset.yaml --seeds "$n" > "$tmp/out" 2> "$tmp/err"
+  check "sim --seeds $n exits non-zero naming --seeds" "[ $? -ne 0 ] && grep -q -- '--seeds: the number of runs must be a whole number from 1' '$tmp/err' && [ ! -s '$tmp/out' ]"
+done
+"$bin" sim scenarios/demo/straight_offset.yaml --seeds 3 --jobs 0 > "$tmp/out" 2> "$tmp/err"
+check "sim --jobs 0 exits non-zero naming --jobs" "[ $? -ne 0 ] && grep -q -- '--jobs' '$tmp/err'"
+"$bin" sim scenarios/demo/straight_offset.yaml --seeds 2 --log "$tmp/x.csv" > "$tmp/out" 2> "$tmp/err"
+check "sim --seeds with --log is refused" "[ $? -ne 0 ] && grep -q -- '--log writes one run' '$tmp/err'"
+# sim's progress: forced with --progress (plain lines when stderr is not a terminal), else none.
+"$bin" sim scenarios/demo/straight_offset.yaml --progress -q > "$tmp/out" 2> "$tmp/err"
+check "sim --progress writes progress on stderr ending at 100 %" "[ $? -eq 0 ] && [ ! -s '$tmp/out' ] && grep -q '%' '$tmp/err' && grep '%' '$tmp/err' | tail -1 | grep -q '20.0/20.0 s  100 %'"
+check "sim --progress: the simulated time grows from line to line" "grep -o '[0-9.]*/20.0 s' '$tmp/err' | cut -d/ -f1 | awk 'NR > 1 && \$1 <= prev {bad = 1} {prev = \$1} END {exit bad || NR < 2}'"
+"$bin" sim scenarios/demo/straight_offset.yaml > "$tmp/out" 2> "$tmp/err"
+check "sim without --progress, stderr not a terminal: no bar" "[ $? -eq 0 ] && ! grep -q '%' '$tmp/err' && ! grep -q \$'\\r' '$tmp/err'"
+"$bin" sim scenarios/demo/straight_offset.yaml --progress --no-progress > "$tmp/out" 2> "$tmp/err"
+check "sim --progress with --no-progress is refused" "[ $? -ne 0 ] && grep -q -- '--progress excludes --no-progress' '$tmp/err'"
+"$bin" sim --help > "$tmp/simhelp" 2>&1
+check "sim --help names --seeds' spread, --jobs and --progress" "grep -q 'std (sample standard deviation)' '$tmp/simhelp' && grep -q -- '--jobs' '$tmp/simhelp' && grep -q -- '--no-progress' '$tmp/simhelp'"
 "$bin" tune --config profiles/r0.yaml > "$tmp/tune" 2>&1
 check "tune --config exits 0" "[ $? -eq 0 ]"
 check "tune names the binding bound and the gains" "grep -q 'inner loop.*<- binding' '$tmp/tune' && grep -q 'ω_n = 6 rad/s' '$tmp/tune' && grep -q 'K_y = ω_n²/v² = 144' '$tmp/tune'"

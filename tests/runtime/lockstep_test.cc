@@ -3,7 +3,10 @@
 #include "runtime/lockstep.h"
 
 #include <cmath>
+#include <cstring>
 #include <memory>
+#include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -57,6 +60,61 @@ TEST(LockstepTest, SquareTrajectory) {
   EXPECT_LT(r.final_position_error_m, 4.0 * r.final_position_sigma_m);
   // The camera's heading σ is 0.01 rad; the filter does better, 3σ of the camera bounds it.
   EXPECT_LT(r.final_heading_error_rad, 0.03);
+}
+
+// The progress hook sees the simulated time grow to the duration, and the run
+// is the same bit for bit with and without it.
+TEST(LockstepTest, ProgressHookReportsTimeAndLeavesTheRunUnchanged) {
+  Scenario s = MakeScenario(20.0);
+  AddPoints(&s, CommandType::kSetTrajectory,
+            {{1, 0, 0, false, 0}, {1, 1, 0, false, 0}, {0, 1, 0, false, 0}}, 0.0);
+  const RunSummary plain = RunLockstep(s, nullptr);
+
+  std::vector<std::pair<double, double>> calls;
+  LockstepOptions options;
+  options.progress_every_cycles = 10;
+  options.progress = [&calls](double sim_s, double total_s) { calls.emplace_back(sim_s, total_s); };
+  const RunSummary hooked = RunLockstep(s, nullptr, options);
+
+  ASSERT_GE(calls.size(), 3u);
+  EXPECT_LE(static_cast<std::int64_t>(calls.size()), hooked.cycles / 10 + 1);
+  for (std::size_t i = 0; i < calls.size(); ++i) {
+    EXPECT_DOUBLE_EQ(calls[i].second, s.duration_s) << "call " << i;
+    if (i > 0) {
+      EXPECT_GT(calls[i].first, calls[i - 1].first) << "call " << i;
+    }
+  }
+  EXPECT_GT(calls.front().first, 0.0);
+  EXPECT_DOUBLE_EQ(calls.back().first, s.duration_s);
+  EXPECT_EQ(calls.back().first, calls.back().second);
+
+  EXPECT_EQ(hooked.cycles, plain.cycles);
+  EXPECT_EQ(hooked.physics_steps, plain.physics_steps);
+  EXPECT_EQ(hooked.supervisor_steps, plain.supervisor_steps);
+  EXPECT_EQ(hooked.arrivals, plain.arrivals);
+  EXPECT_EQ(hooked.final_mode, plain.final_mode);
+  EXPECT_EQ(hooked.vision_accepted, plain.vision_accepted);
+  EXPECT_EQ(hooked.cross_track_samples, plain.cross_track_samples);
+  // Bitwise: not "near", the same doubles.
+  auto same_bits = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  EXPECT_TRUE(same_bits(hooked.rms_cross_track_m, plain.rms_cross_track_m));
+  EXPECT_TRUE(same_bits(hooked.max_cross_track_m, plain.max_cross_track_m));
+  EXPECT_TRUE(same_bits(hooked.ekf_rmse_xy_m, plain.ekf_rmse_xy_m));
+  EXPECT_TRUE(same_bits(hooked.final_pose.x, plain.final_pose.x));
+  EXPECT_TRUE(same_bits(hooked.final_pose.y, plain.final_pose.y));
+  EXPECT_TRUE(same_bits(hooked.final_pose.h, plain.final_pose.h));
+  for (int i = 0; i < 4; ++i) EXPECT_TRUE(same_bits(hooked.final_theta[i], plain.final_theta[i]));
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(same_bits(hooked.final_bias[i], plain.final_bias[i]));
+}
+
+TEST(LockstepTest, ProgressHookMayStopTheRun) {
+  Scenario s = MakeScenario(20.0);
+  LockstepOptions options;
+  options.progress_every_cycles = 1;
+  options.progress = [](double sim_s, double) {
+    if (sim_s > 1.0) throw std::runtime_error("stop");
+  };
+  EXPECT_THROW(RunLockstep(s, nullptr, options), std::runtime_error);
 }
 
 }  // namespace
