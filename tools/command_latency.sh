@@ -4,11 +4,14 @@
 # simulated robot in real time. Sends N set_point commands 10–99 ms apart
 # (uncorrelated with the 52 ms control grid) with `diffctl send`, then prints
 # the distribution from the run's summary. Target: <= one control period + 1 ms.
-#   usage: tools/command_latency.sh [BIN] [N] [PORT]
+# With JSON, also writes {"sent": N, "failed": F, "run": <the run's summary>} to
+# that file (tools/bench_results.py reads it).
+#   usage: tools/command_latency.sh [BIN] [N] [PORT] [JSON]
 set -euo pipefail
 bin=${1:-build/bin/diffctl}
 n=${2:-100}
 port=${3:-7079}
+json=${4:-}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 "$bin" run --listen "127.0.0.1:$port" --no-http --duration $((n / 8 + 4)) -q --summary "$out/run.json" \
@@ -32,3 +35,6 @@ grep -A4 '"control": {' "$out/run.json" | tr -d ' ,"' | grep -E '^(activations|o
   tr '\n' ' ' | sed 's/^/  control task: /; s/$/\n/'
 grep -A3 '"control": {' "$out/run.json" > /dev/null
 grep 'command to motors' "$out/run.txt" | sed 's/^/  /'
+if [ -n "$json" ]; then
+  { printf '{"sent": %d, "failed": %d, "run": ' "$n" "$failed"; cat "$out/run.json"; echo '}'; } > "$json"
+fi

@@ -7,7 +7,11 @@ client got, and the frame latency: a client's CLOCK_MONOTONIC at arrival
 minus the frame's published_ns (when the control task published the
 snapshot). Targets: <= 2 % of a core at 30 Hz with 3 clients; <= 50 ms.
 
-    tools/telemetry_bench.py [--bin build/bin/diffctl] [--clients 3] [--seconds 20]
+    tools/telemetry_bench.py [--bin build/bin/diffctl] [--clients 3] [--seconds 20] [--json FILE]
+
+--json FILE also writes the figures as JSON (tools/bench_results.py reads it):
+{"clients", "seconds", "rate_hz", "frames_per_client": [...], "server_cpu_pct",
+"frame_latency_ms": {"min", "median", "p99", "max"}}, null where not measured.
 """
 import argparse, base64, json, os, re, socket, subprocess, sys, threading, time
 
@@ -80,6 +84,7 @@ def main():
     ap.add_argument("--clients", type=int, default=3)
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--rate", type=float, default=30.0)
+    ap.add_argument("--json", metavar="FILE", help="also write the figures to FILE as JSON")
     a = ap.parse_args()
     proc = subprocess.Popen([a.bin, "run", "--no-listen", "--http", "127.0.0.1:0", "--telemetry-rate",
                              str(a.rate), "--duration", str(a.seconds + 10), "-q"],
@@ -107,6 +112,15 @@ def main():
     frames = [f for f, _ in results]
     pct = lambda p: lat[min(len(lat) - 1, int(p * len(lat)))] if lat else float("nan")
     cpu = 100.0 * (cpu1 - cpu0) / (t1 - t0) if cpu0 is not None and cpu1 is not None else float("nan")
+    if a.json:
+        finite = lambda x: x if x == x else None  # NaN -> null
+        with open(a.json, "w") as f:
+            json.dump({"clients": a.clients, "seconds": a.seconds, "rate_hz": a.rate,
+                       "frames_per_client": frames, "server_cpu_pct": finite(cpu),
+                       "frame_latency_ms": {"min": lat[0] if lat else None, "median": finite(pct(0.5)),
+                                            "p99": finite(pct(0.99)), "max": lat[-1] if lat else None}},
+                      f, indent=2)
+            f.write("\n")
     print(f"  {a.clients} clients x {a.seconds:g} s at {a.rate:g} Hz: frames per client {frames} "
           f"(one per control cycle, at most {int(a.rate * a.seconds)})")
     print(f"  server thread CPU: {cpu:.2f} % of one core (target <= 2 %; 10 ms tick resolution)")
