@@ -315,6 +315,11 @@ std::vector<KeySpec> BuildSchema() {
                        kGains}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.adaptive),
                       {"controller.adaptive", "", {}, "MRAC adaptation on/off", kMrac}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.calibrated_speeds),
+                      {"controller.calibrated_speeds", "", {},
+                       "the MRAC's measured v, ω use the filter's wheel and track calibration "
+                       "(ekf.model: bias; docs/dynamics.md); false: the nominal geometry",
+                       kMrac}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.reference_bandwidth),
                       {"controller.reference_bandwidth", "1/s", OpenClosed(0, 1e4),
                        "a_m of the reference model", kMrac}));

@@ -161,8 +161,23 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   mi.a_ref = halted ? 0.0 : 0.5 * (r.reference.accel.v + prev_accel_.v);
   mi.alpha_ref = halted ? 0.0 : 0.5 * (r.reference.accel.w + prev_accel_.w);
   prev_accel_ = halted ? Twist2{} : r.reference.accel;
-  mi.v_enc = motion.twist.v;
-  mi.w_enc = motion.twist.w;
+  // The encoders' speeds with the filter's calibration (MATH.md §7.1: true
+  // d_j = (1 + a_j) d_j, L_true = L/(1 + g)): with a wheel a little off, the
+  // nominal geometry reads a turn rate the robot does not have, and the
+  // outer law pays it with a standing lateral error ω_bias/(K_y v_r).
+  Twist2 speeds = motion.twist;
+  // Given the true pose (a test harness), the geometry stays nominal: the
+  // filter's calibration is not the truth.
+  if (params_.controller.calibrated_speeds && params_.ekf.model == EkfModel::kBias &&
+      in.pose_override == nullptr && motion.dt_s > 0.0) {
+    const std::array<double, 3> b = r.bias;
+    const double d_l = (1.0 + b[0]) * motion.distance_m.left;
+    const double d_r = (1.0 + b[1]) * motion.distance_m.right;
+    speeds = {0.5 * (d_l + d_r) / motion.dt_s,
+              (1.0 + b[2]) * (d_r - d_l) / (geometry_.track_width_m * motion.dt_s)};
+  }
+  mi.v_enc = speeds.v;
+  mi.w_enc = speeds.w;
   mi.halted = halted;
   mi.reference_stationary = r.reference.twist.v == 0.0 && r.reference.twist.w == 0.0 &&
                             r.reference.accel.v == 0.0 && r.reference.accel.w == 0.0;

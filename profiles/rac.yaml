@@ -52,6 +52,7 @@ controller:
   longitudinal_bandwidth: auto            # [1/s] K_x under bandwidth gains; auto: ω_n/3 (0.6/T_c on the ideal plant)
   schedule_speed_min: auto                # [m/s] v_min: K_y = ω_n²/max(|v_r|, v_min)²; auto: max(0.05, planner.speed/2)
   adaptive: true                          # [-] MRAC adaptation on/off
+  calibrated_speeds: true                 # [-] the MRAC's measured v, ω use the filter's wheel and track calibration (ekf.model: bias); false: the nominal geometry
   reference_bandwidth: 6                  # [1/s] a_m of the reference model
   kv: 2.4                                 # [N·s/m] K_v, speed error gain
   kw: 0.0024                              # [N·m·s] K_ω, turn-rate error gain

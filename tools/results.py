@@ -152,12 +152,14 @@ def jumps(rows):
     return sum(1 for a, b in zip(rows, rows[1:]) if b["e_x"] - a["e_x"] > 0.02)
 
 
-def tuning_cell(s, rows, ghost):
+def tuning_cell(s, rows, ghost, calibrated):
     gs, grows = ghost
     return (f"chapter mode: lateral error max {mm(s['max_cross_track_m'])}, RMS "
             f"{mm(s['rms_cross_track_m'])}; x_e saw-tooth of {jumps(rows)} jumps, RMS "
             f"{mm(s['rms_error_x_m'])}. Ghost mode: max {mm(gs['max_cross_track_m'])}, RMS "
-            f"{mm(gs['rms_cross_track_m'])}, x_e RMS {mm(gs['rms_error_x_m'])}, {jumps(grows)} jumps")
+            f"{mm(gs['rms_cross_track_m'])}, x_e RMS {mm(gs['rms_error_x_m'])}, {jumps(grows)} jumps. "
+            f"With diffctl's calibrated speeds (chapter mode): max "
+            f"{mm(calibrated['max_cross_track_m'])}, RMS {mm(calibrated['rms_cross_track_m'])}")
 
 
 def set_point_cell(cable, free, ghost_cable, ghost_free):
@@ -213,19 +215,21 @@ BASELINE_VARIANTS = [
     ("as the file", []),
     ("adaptation off", ["controller.adaptive=false"]),
     ("other planner mode", None),  # filled per scenario: chapter <-> ghost
+    ("other speed calibration", None),  # filled per scenario: calibrated_speeds true <-> false
     ("pure_pursuit law", ["controller.law=pure_pursuit"]),
     ("odometry only", ["vision.enabled=false"]),
     ("1.5× mass and inertia", ["plant.mass_scale=1.5", "plant.inertia_scale=1.5"]),
     ("1.5× mass and inertia, adaptation off",
      ["plant.mass_scale=1.5", "plant.inertia_scale=1.5", "controller.adaptive=false"]),
 ]
+# (scenario, its planner mode, whether it measures speeds with the calibration)
 BASELINE_SCENARIOS = [
-    ("tuning_hard", "chapter"),
-    ("tuning_very_soft", "chapter"),
-    ("set_point", "chapter"),
-    ("set_velocity_blocked_covered", "ghost"),
-    ("set_trajectory_case_1", "ghost"),
-    ("set_trajectory_case_2", "ghost"),
+    ("tuning_hard", "chapter", False),
+    ("tuning_very_soft", "chapter", False),
+    ("set_point", "chapter", True),
+    ("set_velocity_blocked_covered", "ghost", True),
+    ("set_trajectory_case_1", "ghost", True),
+    ("set_trajectory_case_2", "ghost", True),
 ]
 BASELINE_METRICS = [
     ("rms_cross_track_m", "RMS cross-track"),
@@ -308,6 +312,14 @@ figures above:
   holds at the target and keeps regulating. In hold a steady force along the
   heading is resisted only through K_x x_e (there is no integral action), so
   a cable pull F leaves F/((K_v + θ₂) K_x) of error: that is the set_point row.
+- **Calibrated speeds (beyond the chapter).** The inner loop measures v and ω
+  from the encoders. With the nominal geometry, wheels a little off read a
+  turn rate the robot does not have, and the law pays for it with a standing
+  lateral error ω_bias/(K_y v_r): that is why the chapter's softer K_y holds
+  the line worse, and the tuning rows keep the chapter's nominal geometry to
+  show it. diffctl's default (`controller.calibrated_speeds: true`) measures
+  them with the bias filter's wheel and track calibration, which removes most
+  of it (the tuning cells and the "calibrated speeds" baselines).
 - **What is not the chapter's.** The chapter's robot, cable force and field
   coordinates are not given as numbers: the scenarios state what they assume
   (a 2 % wheel-radius mismatch in the tuning study, a 0.02 N cable, the field
@@ -376,8 +388,12 @@ def main():
         elif exp_id.startswith("tuning"):
             ghost = runner.sim(exp_id + "_ghost", scenario, ["planner.mode=ghost"])
             runs[exp_id + "_ghost"] = ghost
-            cell = tuning_cell(s, rows, ghost)
-            sets_text = "; ghost mode: add `--set planner.mode=ghost`"
+            calibrated = runner.sim(exp_id + "_calibrated", scenario,
+                                    ["controller.calibrated_speeds=true"], log=False)[0]
+            cell = tuning_cell(s, rows, ghost, calibrated)
+            sets_text = ("; ghost mode: add `--set planner.mode=ghost`; calibrated speeds: "
+                         "`--set controller.calibrated_speeds=true`")
+            figure(exp_id + ".calibrated_rms_cross_track_m", calibrated["rms_cross_track_m"], "m")
             figure(exp_id + ".max_cross_track_m", s["max_cross_track_m"], "m")
             figure(exp_id + ".rms_cross_track_m", s["rms_cross_track_m"], "m")
             figure(exp_id + ".ghost_rms_cross_track_m", ghost[0]["rms_cross_track_m"], "m")
@@ -436,13 +452,17 @@ def timing_rows(runner, args, figure, rows_out):
 
 def baselines(runner, figure):
     baseline_tables = []
-    for scen_id, mode in BASELINE_SCENARIOS:
+    for scen_id, mode, calibrated in BASELINE_SCENARIOS:
         scenario = CHAPTER + scen_id + ".yaml"
         lines = []
         for label, sets in BASELINE_VARIANTS:
-            if sets is None:
+            if sets is None and label == "other planner mode":
                 other = "ghost" if mode == "chapter" else "chapter"
                 label, sets = f"planner.mode: {other}", [f"planner.mode={other}"]
+            elif sets is None:
+                flag = "false" if calibrated else "true"
+                label = "nominal geometry" if calibrated else "calibrated speeds"
+                sets = [f"controller.calibrated_speeds={flag}"]
             stats = runner.seeds_run(f"base_{scen_id}_{len(lines)}", scenario, sets)
             cells = [spread_cell(stats.get(k)) for k, _ in BASELINE_METRICS]
             aborts = stats.get("aborts", {}).get("max", 0) or 0
@@ -450,7 +470,7 @@ def baselines(runner, figure):
             key = label.replace(" ", "_").replace(":", "").replace(".", "_")
             figure(f"baseline.{scen_id}.{key}.rms_cross_track_m",
                    (stats.get("rms_cross_track_m") or {}).get("mean"), "m")
-        baseline_tables.append((scen_id, mode, lines))
+        baseline_tables.append((scen_id, mode, calibrated, lines))
     # The filters on the Kalman scenario: the chapter's 3-state one, the bias one, none.
     kalman_lines = []
     for label, sets in [("3-state filter (the file)", []), ("bias filter", ["ekf.model=bias"]),
@@ -488,8 +508,9 @@ def write_page(args, pages, rows_out, baseline_tables, kalman_lines, figures):
       f"(`diffctl sim FILE --seeds {args.seeds} --set ...`): mean, and min–max over the seeds. "
       f"Cross-track is the true robot's distance to the commanded path; the estimate RMS is the "
       f"filter's error against the truth.\n")
-    for scen_id, mode, lines in baseline_tables:
-        w(f"### {scen_id} (the file: planner mode {mode})\n")
+    for scen_id, mode, calibrated, lines in baseline_tables:
+        speeds = "calibrated speeds" if calibrated else "nominal geometry"
+        w(f"### {scen_id} (the file: planner mode {mode}, {speeds})\n")
         w("| variant | " + " | ".join(name for _, name in BASELINE_METRICS) + " | aborts |")
         w("|---|" + "---|" * len(BASELINE_METRICS) + "---|")
         for label, sets, cells, aborts in lines:
@@ -507,7 +528,7 @@ def write_page(args, pages, rows_out, baseline_tables, kalman_lines, figures):
     with open(os.path.join(ROOT, args.docs, "results.md"), "w") as f:
         f.write("\n".join(out))
     print(f"results.py: {os.path.join(args.docs, 'results.md')}, {len(rows_out)} experiments, "
-          f"{sum(len(t[2]) for t in baseline_tables) + len(kalman_lines)} baselines, plots in {pages}/, "
+          f"{sum(len(t[3]) for t in baseline_tables) + len(kalman_lines)} baselines, plots in {pages}/, "
           f"{len(figures)} figures in {args.figures}")
 
 

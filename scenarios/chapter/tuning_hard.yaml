@@ -7,12 +7,15 @@
 # 2 % in radius (1 % each way; the chapter does not give its robot's
 # asymmetry): the inner loop's turn rate then carries a bias, which the
 # kinematic law cancels with a standing lateral error y_e ≈ bias/(K_y v_r),
-# so a harder K_y holds the line closer. Ghost mode beside it:
-# --set planner.mode=ghost (docs/results.md runs both).
+# so a harder K_y holds the line closer. The chapter's controller measured
+# its speeds with the nominal geometry, and so does this file
+# (controller.calibrated_speeds: false); diffctl's default takes the bias
+# filter's calibration instead, which removes most of that standing error.
+# docs/results.md runs both, and ghost mode (--set planner.mode=ghost).
 duration: 14.0
 seed: 1
 config: profiles/rac.yaml
-controller: {gains: manual, kx: 0.1, ky: 120, kh: 2.4}
+controller: {calibrated_speeds: false, gains: manual, kx: 0.1, ky: 120, kh: 2.4}
 planner: {mode: chapter, speed: 0.2}
 plant:
   model: dynamic

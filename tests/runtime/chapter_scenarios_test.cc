@@ -197,6 +197,25 @@ TEST(ChapterScenarios, TuningStudyHarderKyHoldsTheLineCloser) {
   }
 }
 
+// Beyond the chapter: with the bias filter's calibration in the measured
+// speeds, wheels 1 % off no longer cost a standing lateral error (MATH.md
+// §7.1 gives the calibration; docs/dynamics.md the reasoning), and the soft
+// gains are nearly as good as the hard ones. Without the bias filter there is
+// nothing to calibrate with: the run is the same bit for bit.
+TEST(ChapterScenarios, CalibratedSpeedsRemoveTheStandingLateralError) {
+  const RunSummary nominal = RunChapter("tuning_very_soft.yaml");
+  const RunSummary calibrated =
+      RunChapter("tuning_very_soft.yaml", {"controller.calibrated_speeds=true"});
+  EXPECT_LT(calibrated.rms_cross_track_m, 0.4 * nominal.rms_cross_track_m);
+  const RunSummary hard = RunChapter("tuning_hard.yaml", {"controller.calibrated_speeds=true"});
+  EXPECT_LT(calibrated.rms_cross_track_m, 2.0 * hard.rms_cross_track_m);
+  const RunSummary pose_a = RunChapter("tuning_very_soft.yaml", {"ekf.model=pose"});
+  const RunSummary pose_b = RunChapter("tuning_very_soft.yaml",
+                                       {"ekf.model=pose", "controller.calibrated_speeds=true"});
+  EXPECT_EQ(pose_a.rms_cross_track_m, pose_b.rms_cross_track_m);
+  EXPECT_EQ(pose_a.final_pose.x, pose_b.final_pose.x);
+}
+
 // §5.2: both field cases arrive at every point, on the legs, and end there.
 TEST(ChapterScenarios, TrajectoryFieldCasesArriveAtEveryPoint) {
   struct Case {
