@@ -313,6 +313,11 @@ std::vector<KeySpec> BuildSchema() {
                        "v_min: K_y = ω_n²/max(|v_r|, v_min)² under bandwidth gains; auto: "
                        "max(0.05, planner.speed/2)",
                        kGains}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.hold_integral),
+                      {"controller.hold_integral", "1/s²", Closed(0, 1e4),
+                       "K_i of the along-track integral in hold, v_c += K_i ∫x_e dt, against a steady "
+                       "pull (docs/tuning.md); auto: K_x²/2; 0: off",
+                       kGains}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.adaptive),
                       {"controller.adaptive", "", {}, "MRAC adaptation on/off", kMrac}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.calibrated_speeds),

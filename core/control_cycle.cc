@@ -51,6 +51,35 @@ void ControlCycle::ApplyCommand(const Command& command, const Pose2& estimate, d
   if (lease_active_) lease_until_s_ = t_s + timeout;
 }
 
+
+// In hold the law resists a steady force along the heading (a cable's pull,
+// a slope) only through K_x x_e, so the robot settles F/((K_v + θ₂) K_x)
+// short. An integral of x_e while the reference is at rest removes that:
+// v_c += K_i ∫x_e dt, with K_i = controller.hold_integral (auto: K_x²/2,
+// ζ = 0.71 for the along-track loop ẋ_e = −v), integrating only while the
+// robot is nearly still and not on saturated cycles, and bounded to
+// |K_i ∫x_e dt| ≤ 0.1 v_max (anti-windup); cleared whenever the robot is not
+// holding.
+double ControlCycle::HoldIntegral(const CycleRecord& r) {
+  const bool holding = planner_.mode() == MotionMode::kHold && r.reference.twist.v == 0.0 &&
+                       r.reference.twist.w == 0.0 && r.reference.accel.v == 0.0 &&
+                       r.reference.accel.w == 0.0;
+  const double k_i = params_.controller.hold_integral.value_or(0.5 * gains_.kx * gains_.kx);
+  if (!holding || !(k_i > 0.0)) {
+    hold_integral_m_s_ = 0.0;
+    return 0.0;
+  }
+  // Only the standing error: while the robot still moves (the approach, an
+  // overshoot coming back) the integral would wind up and overshoot.
+  constexpr double kStill_mps = 0.02;
+  if (!mrac_.saturated_prev && std::isfinite(r.error.x) && std::abs(r.measured.v) < kStill_mps) {
+    hold_integral_m_s_ += r.error.x * params_.controller.period_s;
+  }
+  const double bound = 0.1 * params_.limits.v_max_mps / k_i;
+  hold_integral_m_s_ = std::clamp(hold_integral_m_s_, -bound, bound);
+  return k_i * hold_integral_m_s_;
+}
+
 const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   ++counters_.cycles;
   CycleRecord& r = record_;
@@ -139,7 +168,8 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
     gains_ = GainsAt(design_.schedule, r.reference.twist.v);  // scheduled with v_r
     gains_.lookahead_m = params_.controller.lookahead_m;
     gains_.lookahead_time_s = params_.controller.lookahead_time_s;
-    const Twist2 raw = TrackingLaw(params_.controller.law, gains_, r.error, r.reference.twist);
+    Twist2 raw = TrackingLaw(params_.controller.law, gains_, r.error, r.reference.twist);
+    raw.v += HoldIntegral(r);
     const LimitedTwist limited = LimitTwist(params_.limits, geometry_, raw);
     r.desired = limited.twist;
     r.clamped = limited.clamped;

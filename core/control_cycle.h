@@ -112,6 +112,7 @@ class ControlCycle {
   const MracParams& mrac_params() const { return mrac_params_; }
 
  private:
+  double HoldIntegral(const CycleRecord& r);  // the v_c it adds in hold (controller.hold_integral)
   void ApplyCommand(const Command& command, const Pose2& estimate, double t_s);
 
   Params params_;
@@ -129,6 +130,7 @@ class ControlCycle {
   Message last_rejection_;
   Pose2 last_estimate_;
   Twist2 prev_accel_;
+  double hold_integral_m_s_ = 0.0;  // ∫ x_e dt in hold [m·s] (controller.hold_integral)
   // The command watchdog: a watched velocity command holds until lease_until_.
   bool lease_active_ = false;
   double lease_until_s_ = 0.0;

@@ -77,6 +77,7 @@ struct ControllerParams {
   std::optional<double> longitudinal_bandwidth;  // K_x under `bandwidth` gains [1/s]; nullopt = auto
   std::optional<double> schedule_speed_min_mps;  // v_min: K_y = ω_n²/max(|v_r|, v_min)²; nullopt = auto
   bool adaptive = true;                 // MRAC on/off
+  std::optional<double> hold_integral;  // K_i [1/s²] of ∫x_e in hold; nullopt = auto (K_x²/2); 0 = off
   bool calibrated_speeds = true;        // MRAC's measured v, ω with the filter's wheel/track calibration
   double reference_bandwidth = 6.0;     // a_m [1/s]
   double kv = 2.4;                      // K_v [N·s/m]

@@ -51,6 +51,7 @@ controller:
   damping: auto                           # [-] ζ under bandwidth gains; auto: 1
   longitudinal_bandwidth: auto            # [1/s] K_x under bandwidth gains; auto: ω_n/3 (0.6/T_c on the ideal plant)
   schedule_speed_min: auto                # [m/s] v_min: K_y = ω_n²/max(|v_r|, v_min)²; auto: max(0.05, planner.speed/2)
+  hold_integral: auto                     # [1/s²] K_i of the along-track integral in hold, v_c += K_i ∫x_e dt, against a steady pull (docs/tuning.md); auto: K_x²/2; 0: off
   adaptive: true                          # [-] MRAC adaptation on/off
   calibrated_speeds: true                 # [-] the MRAC's measured v, ω use the filter's wheel and track calibration (ekf.model: bias); false: the nominal geometry
   reference_bandwidth: 6                  # [1/s] a_m of the reference model

@@ -162,11 +162,13 @@ def tuning_cell(s, rows, ghost, calibrated):
             f"{mm(calibrated['max_cross_track_m'])}, RMS {mm(calibrated['rms_cross_track_m'])}")
 
 
-def set_point_cell(cable, free, ghost_cable, ghost_free):
-    return (f"with a 0.02 N cable pull: {mm(cable['final_position_error_m'])} short of the target "
-            f"(ghost mode {mm(ghost_cable['final_position_error_m'])}); without it "
-            f"{mm(free['final_position_error_m'])} (ghost mode {mm(ghost_free['final_position_error_m'])}); "
-            f"arrival at {arrival_times(free)}")
+def set_point_cell(cable, free, ghost_cable, ghost_free, integral, ghost_integral):
+    return (f"the chapter's law with a 0.02 N cable pull: {mm(cable['final_position_error_m'])} short "
+            f"of the target (ghost mode {mm(ghost_cable['final_position_error_m'])}); without the "
+            f"cable {mm(free['final_position_error_m'])} (ghost mode "
+            f"{mm(ghost_free['final_position_error_m'])}); arrival at {arrival_times(free)}. "
+            f"diffctl's hold integral, with the cable: {mm(integral['final_position_error_m'])} "
+            f"(ghost mode {mm(ghost_integral['final_position_error_m'])}) after 30 s")
 
 
 def arrival_times(s):
@@ -226,7 +228,7 @@ BASELINE_VARIANTS = [
 BASELINE_SCENARIOS = [
     ("tuning_hard", "chapter", False),
     ("tuning_very_soft", "chapter", False),
-    ("set_point", "chapter", True),
+    ("set_point", "chapter", True),  # the file: hold_integral 0 (the chapter's law)
     ("set_velocity_blocked_covered", "ghost", True),
     ("set_trajectory_case_1", "ghost", True),
     ("set_trajectory_case_2", "ghost", True),
@@ -309,9 +311,9 @@ figures above:
   track errors (MATH.md §7.1); the Kalman rows run the chapter's 3-state
   filter (`ekf.model: pose`) and the baselines show the bias filter.
 - **Arrival and hold (MATH.md §3).** Halting on arrival overshoots; diffctl
-  holds at the target and keeps regulating. In hold a steady force along the
-  heading is resisted only through K_x x_e (there is no integral action), so
-  a cable pull F leaves F/((K_v + θ₂) K_x) of error: that is the set_point row.
+  holds at the target and keeps regulating. In the chapter's planner mode a
+  leg has no end, so a robot that misses its target by more than 5 cm would
+  drive on for ever; diffctl turns it back (three times) and then halts it.
 - **Calibrated speeds (beyond the chapter).** The inner loop measures v and ω
   from the encoders. With the nominal geometry, wheels a little off read a
   turn rate the robot does not have, and the law pays for it with a standing
@@ -320,6 +322,12 @@ figures above:
   show it. diffctl's default (`controller.calibrated_speeds: true`) measures
   them with the bias filter's wheel and track calibration, which removes most
   of it (the tuning cells and the "calibrated speeds" baselines).
+- **Integral action in hold (beyond the chapter).** The chapter's law in hold
+  answers a steady pull F only with K_x x_e and settles F/((K_v + θ₂) K_x)
+  short: the set_point row reproduces the chapter's 1–2 cm that way
+  (`controller.hold_integral: 0` in the file). diffctl's default adds
+  K_i ∫x_e dt while the robot holds still (K_i = K_x²/2, bounded), which draws
+  it back onto the target.
 - **What is not the chapter's.** The chapter's robot, cable force and field
   coordinates are not given as numbers: the scenarios state what they assume
   (a 2 % wheel-radius mismatch in the tuning study, a 0.02 N cable, the field
@@ -374,8 +382,14 @@ def main():
             gc = runner.sim("set_point_ghost", scenario, ["planner.mode=ghost"], log=False)[0]
             gf = runner.sim("set_point_ghost_no_cable", scenario,
                             ["planner.mode=ghost", "events=[]"], log=False)[0]
-            cell = set_point_cell(s, free, gc, gf)
-            sets_text = "; without the cable add `--set 'events=[]'`"
+            gi = runner.sim("set_point_ghost_integral", scenario,
+                            ["planner.mode=ghost", "controller.hold_integral=auto"], log=False)[0]
+            ci = runner.sim("set_point_integral", scenario, ["controller.hold_integral=auto"],
+                            log=False)[0]
+            cell = set_point_cell(s, free, gc, gf, ci, gi)
+            sets_text = ("; without the cable add `--set 'events=[]'`; the hold integral: "
+                         "`--set controller.hold_integral=auto`")
+            figure("set_point.hold_integral_error_m", ci["final_position_error_m"], "m")
             figure("set_point.cable_error_m", s["final_position_error_m"], "m")
             figure("set_point.no_cable_error_m", free["final_position_error_m"], "m")
         elif exp_id == "set_velocity_blocked_covered":

@@ -80,8 +80,10 @@ TEST(ChapterScenarios, KalmanFilterSmoothsTheCamera) {
   }
 }
 
-// §3.2.1: arrival within d_arr, then hold; the cable's pull leaves the
-// chapter's 1–2 cm, and without it the robot holds within a few mm.
+// §3.2.1: arrival within d_arr, then hold; with the chapter's law the
+// cable's pull leaves its 1–2 cm, and without the cable the robot holds
+// within a few mm. diffctl's hold integral draws it back onto the target
+// despite the cable.
 TEST(ChapterScenarios, SetPointArrivesAndTheCableCostsOneToTwoCentimetres) {
   for (const char* mode : {"chapter", "ghost"}) {
     const std::string m = std::string("planner.mode=") + mode;
@@ -95,6 +97,10 @@ TEST(ChapterScenarios, SetPointArrivesAndTheCableCostsOneToTwoCentimetres) {
     EXPECT_EQ(free.final_mode, "hold") << mode;
     EXPECT_LT(free.final_position_error_m, 0.005) << mode;
     EXPECT_LT(free.final_position_error_m, 0.3 * cable.final_position_error_m) << mode;
+    const RunSummary integral = RunChapter("set_point.yaml", {m, "controller.hold_integral=auto"});
+    EXPECT_EQ(integral.final_mode, "hold") << mode;
+    EXPECT_LT(integral.final_position_error_m, 0.004) << mode;
+    EXPECT_LT(integral.final_position_error_m, 0.2 * cable.final_position_error_m) << mode;
   }
 }
 
