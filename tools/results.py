@@ -360,10 +360,12 @@ def main():
 
     figures = {}
 
-    def figure(name, value, unit, better="lower"):
+    def figure(name, value, unit, better="lower", target=None):
         if value is not None and not (isinstance(value, float) and math.isnan(value)):
             figures["chapter." + name] = {"value": value, "unit": unit, "better": better,
                                           "group": "chapter"}
+            if target is not None:  # what the chapter reports
+                figures["chapter." + name]["target"] = target
 
     # --- experiments ---
     rows_out = []
@@ -408,7 +410,8 @@ def main():
             sets_text = ("; ghost mode: add `--set planner.mode=ghost`; calibrated speeds: "
                          "`--set controller.calibrated_speeds=true`")
             figure(exp_id + ".calibrated_rms_cross_track_m", calibrated["rms_cross_track_m"], "m")
-            figure(exp_id + ".max_cross_track_m", s["max_cross_track_m"], "m")
+            figure(exp_id + ".max_cross_track_m", s["max_cross_track_m"], "m",
+                   target=0.02 if exp_id == "tuning_hard" else None)  # "≤ 2 cm pitch"
             figure(exp_id + ".rms_cross_track_m", s["rms_cross_track_m"], "m")
             figure(exp_id + ".ghost_rms_cross_track_m", ghost[0]["rms_cross_track_m"], "m")
         else:
@@ -522,6 +525,17 @@ def write_page(args, pages, rows_out, baseline_tables, kalman_lines, figures):
       f"(`diffctl sim FILE --seeds {args.seeds} --set ...`): mean, and min–max over the seeds. "
       f"Cross-track is the true robot's distance to the commanded path; the estimate RMS is the "
       f"filter's error against the truth.\n")
+    w("How to read them:\n")
+    w("- *odometry only* turns the camera off. Where the simulated wheels are exact (set_point, "
+      "the Kalman runs) odometry alone is better than any camera over runs this short; where "
+      "they are 0.2–1 % off (the field cases, the tuning study) or a wheel is held, it drifts. "
+      "The camera is what bounds the error over time.")
+    w("- *pure_pursuit* has no K_y: its rows are the same for every tuning file.")
+    w("- *adaptation off* changes little on the nominal robot, whose model is right; the 1.5× "
+      "mass and inertia rows show what the adaptation is for.")
+    w("- *nominal geometry* / *calibrated speeds* switch `controller.calibrated_speeds` "
+      "(docs/dynamics.md); *planner.mode* switches between the chapter's jumping virtual "
+      "points and the ghost.\n")
     for scen_id, mode, calibrated, lines in baseline_tables:
         speeds = "calibrated speeds" if calibrated else "nominal geometry"
         w(f"### {scen_id} (the file: planner mode {mode}, {speeds})\n")
