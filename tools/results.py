@@ -188,28 +188,28 @@ CHAPTER = "scenarios/chapter/"
 # (id, title, what the chapter reports)
 EXPERIMENTS = [
     ("kalman_1", "Kalman filter simulation 1 (§3.1.7.1), heading 0",
-     "the filtered pose follows the true path through the camera's noise (figure)"),
+     "plots of the filtered pose against the truth (no figure of merit cited)"),
     ("kalman_2", "Kalman filter simulation 2 (§3.1.7.2), heading π",
-     "the same at heading π, across the ±π cut (figure)"),
+     "the same at heading π, across the ±π cut (plots)"),
     ("kalman_3", "Kalman filter simulation 3 (§3.1.7.3), heading π/2",
-     "the same at heading π/2 (figure)"),
+     "the same at heading π/2 (plots)"),
     ("set_point", "setPoint to (0, 0) (§3.2.1)",
      "1–2 cm from the target, blamed on the pull of the power cable"),
     ("set_velocity_blocked_covered",
      "setVelocity 0.3 m/s, left wheel blocked, colour code covered (§3.2.2)",
-     "the robot turns about the blocked wheel; with the code covered the pose comes from "
-     "odometry alone (\"Kalman bypass\")"),
+     "plots of the run with the wheel held and with the code covered: the camera is blind, "
+     "the pose comes from odometry alone"),
     ("set_velocity_sequence", "setVelocity sequence: 0, 1.3, 1.3 rad, halt (§3.2.3)",
-     "turns to each new direction and goes on; halt stops the robot"),
+     "plots: the robot takes each new direction; halt stops it"),
     ("tuning_very_soft", "Tuning, very soft: K_x 0.1, K_y 20, K_h 2.4 (§5.1.1)",
-     "soft: the largest lateral error; saw-tooth x_e (figures 12–13)"),
+     "the harder K_y, the smaller the lateral error; x_e a saw-tooth (figures 12–13)"),
     ("tuning_soft", "Tuning, soft: K_y 90 (§5.1.2)",
-     "smaller lateral error than very soft; saw-tooth x_e"),
+     "as above"),
     ("tuning_hard", "Tuning, hard: K_y 120 (§5.1.3)", "≤ 2 cm pitch"),
     ("set_trajectory_case_1", "setTrajectory field case 1: a loop back to the start (§5.2)",
-     "reaches each point and comes back to the start (figure)"),
+     "plots: through each point and back to the start (no figure of merit cited)"),
     ("set_trajectory_case_2", "setTrajectory field case 2: to the far right (§5.2)",
-     "reaches each point (figure)"),
+     "plots: through each point (no figure of merit cited)"),
 ]
 
 # Baselines: (scenario id, [(label, --set list)]); the first is the file as it is.
@@ -513,8 +513,11 @@ def write_page(args, pages, rows_out, baseline_tables, kalman_lines, figures):
       f"machine. `ctest -R ChapterScenarios` checks the qualitative results "
       f"(tests/runtime/chapter_scenarios_test.cc).\n")
     w("## The experiments\n")
-    w("\"The chapter\" is what the chapter reports; where it gives only a figure, the column "
-      "says so. Plots: `diffctl report` of the run's log (docs/report.md).\n")
+    w("\"The chapter\" is what the chapter reports, as the issue that asked for this page cites "
+      "it: its numbers where it gives one (\"≤ 2 cm\", \"1–2 cm\", \"virtually equal to "
+      "52 ms\"), otherwise what its plots show. The chapter's robot, cable and field coordinates "
+      "are not given as numbers: each scenario file says what it assumes. Plots: `diffctl "
+      "report` of the run's log (docs/report.md).\n")
     w("| experiment | the chapter | diffctl | reproduce | plots |")
     w("|---|---|---|---|---|")
     for title, chapter, cell, command, plot in rows_out:
