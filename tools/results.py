@@ -31,6 +31,7 @@ import json
 import math
 import os
 import platform
+import re
 import subprocess
 import sys
 
@@ -213,6 +214,13 @@ EXPERIMENTS = [
 ]
 
 # Baselines: (scenario id, [(label, --set list)]); the first is the file as it is.
+def FigureKey(label):
+    """A variant's label as a figure-name part: lower case, [a-z0-9_] only
+    ("1.5× mass and inertia, adaptation off" -> "heavy_adaptation_off")."""
+    label = label.replace("1.5× mass and inertia", "heavy").replace("planner.mode: ", "planner_")
+    return re.sub(r"[^a-z0-9]+", "_", label.lower()).strip("_")
+
+
 BASELINE_VARIANTS = [
     ("as the file", []),
     ("adaptation off", ["controller.adaptive=false"]),
@@ -484,7 +492,7 @@ def baselines(runner, figure):
             cells = [spread_cell(stats.get(k)) for k, _ in BASELINE_METRICS]
             aborts = stats.get("aborts", {}).get("max", 0) or 0
             lines.append((label, sets, cells, aborts))
-            key = label.replace(" ", "_").replace(":", "").replace(".", "_")
+            key = FigureKey(label)
             figure(f"baseline.{scen_id}.{key}.rms_cross_track_m",
                    (stats.get("rms_cross_track_m") or {}).get("mean"), "m")
         baseline_tables.append((scen_id, mode, calibrated, lines))
