@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
-#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -132,14 +131,9 @@ int RunSim(const SimOptions& o) {
   if (o.seeds >= 1) {
     if (!o.log_path.empty()) throw std::runtime_error("--log writes one run: not with --seeds");
     diffctl::ProgressBar bar(progress_mode, diffctl::ProgressUnit::kRuns);
-    const std::string json = RunSeeds(scenario, o.seeds, o.jobs, &bar).dump(2);
-    if (!o.summary_path.empty()) {
-      std::ofstream out(o.summary_path);
-      out << json << '\n';
-      if (!out)
-        throw std::runtime_error(fmt::format("cannot write the summary '{}'", o.summary_path));
-    }
-    if (!o.quiet) std::cout << json << '\n';
+    const nlohmann::ordered_json json = RunSeeds(scenario, o.seeds, o.jobs, &bar);
+    if (!o.summary_path.empty()) diffctl::WriteSummaryFile(o.summary_path, json);
+    if (!o.quiet) std::cout << json.dump(2) << '\n';
     return 0;
   }
   // The log is formatted and written on a second thread beside the run.
@@ -166,14 +160,9 @@ int RunSim(const SimOptions& o) {
     }
   }
   if (log) log->Close();
-  const std::string json = diffctl::SummaryToJson(summary).dump(2);
-  if (!o.summary_path.empty()) {
-    std::ofstream out(o.summary_path);
-    out << json << '\n';
-    if (!out)
-      throw std::runtime_error(fmt::format("cannot write the summary '{}'", o.summary_path));
-  }
-  if (!o.quiet) std::cout << json << '\n';
+  const nlohmann::ordered_json json = diffctl::SummaryToJson(summary);
+  if (!o.summary_path.empty()) diffctl::WriteSummaryFile(o.summary_path, json);
+  if (!o.quiet) std::cout << json.dump(2) << '\n';
   for (const std::string& r : summary.rejections) fmt::print(stderr, "diffctl: rejected: {}\n", r);
   return 0;
 }

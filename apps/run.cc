@@ -2,8 +2,8 @@
 
 #include <cctype>
 #include <csignal>
-#include <sys/stat.h>
 #include <fstream>
+#include <sys/stat.h>
 #include <iostream>
 #include <stdexcept>
 
@@ -15,6 +15,7 @@
 #include "io/command_server.h"
 #include "io/log_writer.h"
 #include "io/report.h"
+#include "io/summary_json.h"
 #include "runtime/realtime_node.h"
 
 namespace diffctl {
@@ -219,9 +220,7 @@ int RunRealtime(const RunOptions& o) {
                    {"vision", TaskStatsToJson(sum.vision)},
                    {"command", TaskStatsToJson(sum.script)},
                    {"telemetry", TaskStatsToJson(sum.log)}};
-    std::ofstream out(summary_path);
-    out << j.dump(2) << '\n';
-    if (!out) throw std::runtime_error(fmt::format("cannot write the summary '{}'", summary_path));
+    WriteSummaryFile(summary_path, j);
   }
   return 0;
 }

@@ -801,6 +801,32 @@ std::string ResolveConfigPath(const std::string& config, const std::string& base
   FailPlain(file, line, "config: file not found (got " + config + "; tried: " + list + ")");
 }
 
+// The VALUE of `--set KEY=VALUE` as YAML; `origin` names the assignment.
+YAML::Node OverrideValue(const std::string& origin, const std::string& text) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    FailPlain(origin, 0, "the value is not YAML: " + std::string(e.msg));
+  }
+}
+
+// Runs `check` with errors attributed to `origin` (a `--set`) instead of the
+// file; the value's own YAML marks say line 1 of the one-line text: dropped.
+template <class F>
+void CheckAs(LoadState* st, const std::string& origin, F&& check) {
+  const std::string file = st->file;
+  st->file = origin;
+  try {
+    check();
+  } catch (const ConfigError& e) {
+    std::string what = e.what();
+    const std::string with_line = origin + ":1: ";
+    if (what.starts_with(with_line)) what = origin + ": " + what.substr(with_line.size());
+    throw ConfigError(what);
+  }
+  st->file = file;
+}
+
 // One `--set KEY=VALUE`: KEY a dotted config or scenario key
 // (controller.adaptive, plant.mass_scale, runtime.priorities.control), VALUE
 // YAML (false, 1.5, [0.1, 0.2]); checked like the same key in a file.
@@ -823,12 +849,7 @@ void ApplyOverride(LoadState* st, const std::string& assignment) {
               "expected SECTION.KEY=VALUE, e.g. controller.adaptive=false or plant.mass_scale=1.5 "
               "(in a scenario also duration, seed, commands or events=VALUE)");
   }
-  YAML::Node value;
-  try {
-    value = YAML::Load(assignment.substr(eq + 1));
-  } catch (const YAML::Exception& e) {
-    FailPlain(origin, 0, "the value is not YAML: " + std::string(e.msg));
-  }
+  const YAML::Node value = OverrideValue(origin, assignment.substr(eq + 1));
   std::vector<std::string_view> sections = SectionNames(KeyScope::kConfig);
   for (std::string_view section : SectionNames(KeyScope::kScenario)) sections.push_back(section);
   if (std::find(sections.begin(), sections.end(), parts[0]) == sections.end()) {
@@ -840,18 +861,7 @@ void ApplyOverride(LoadState* st, const std::string& assignment) {
     map[parts[i]] = node;
     node = map;
   }
-  const std::string file = st->file;
-  st->file = origin;
-  try {
-    ApplyMap(st, node, parts[0], origin, 0);
-  } catch (const ConfigError& e) {
-    // The value's own YAML marks say line 1 of the one-line text: drop it.
-    std::string what = e.what();
-    const std::string with_line = origin + ":1: ";
-    if (what.starts_with(with_line)) what = origin + ": " + what.substr(with_line.size());
-    throw ConfigError(what);
-  }
-  st->file = file;
+  CheckAs(st, origin, [&] { ApplyMap(st, node, parts[0], origin, 0); });
 }
 
 Scenario LoadScenario(const std::string& text, const std::string& name,
@@ -886,8 +896,10 @@ Scenario LoadScenario(const std::string& text, const std::string& name,
 
   // `--set duration=S`, `seed=N`, `commands=[...]`, `events=[...]` replace the
   // file's top-level key (e.g. `--set 'events=[]'` runs a scenario without
-  // its disturbances); the rest are section keys, applied below.
+  // its disturbances), checked like it with errors naming the `--set`; the
+  // rest are section keys, applied after the file.
   std::vector<std::string> section_overrides;
+  std::map<std::string, std::string> top_origin;  // top-level key -> the `--set` that replaced it
   for (const std::string& assignment : overrides) {
     const std::size_t eq = assignment.find('=');
     const std::string key = assignment.substr(0, eq);
@@ -896,12 +908,8 @@ Scenario LoadScenario(const std::string& text, const std::string& name,
       section_overrides.push_back(assignment);
       continue;
     }
-    YAML::Node value;
-    try {
-      value = YAML::Load(assignment.substr(eq + 1));
-    } catch (const YAML::Exception& e) {
-      FailPlain("--set " + assignment, 0, "the value is not YAML: " + std::string(e.msg));
-    }
+    const std::string origin = "--set " + assignment;
+    const YAML::Node value = OverrideValue(origin, assignment.substr(eq + 1));
     auto it = std::find_if(entries.begin(), entries.end(),
                            [&](const auto& e) { return e.first.Scalar() == key; });
     if (it != entries.end()) {
@@ -909,7 +917,17 @@ Scenario LoadScenario(const std::string& text, const std::string& name,
     } else {
       entries.emplace_back(YAML::Node(key), value);
     }
+    top_origin[key] = origin;
   }
+  // Where a top-level key's errors point: the file and its line, or the `--set`.
+  auto check_top = [&](const std::string& key, auto&& check) {
+    const auto it = top_origin.find(key);
+    if (it == top_origin.end()) {
+      check(name);
+    } else {
+      CheckAs(&st, it->second, [&] { check(it->second); });
+    }
+  };
 
   std::vector<std::string_view> top = {"duration", "seed", "config"};
   for (std::string_view section : SectionNames(KeyScope::kConfig)) top.push_back(section);
@@ -921,25 +939,31 @@ Scenario LoadScenario(const std::string& text, const std::string& name,
   int commands_line = 1, events_line = 1;
   for (const auto& [key, value] : entries) {
     const std::string& k = key.Scalar();
-    const int line = LineOf(key);
+    // A replaced key's value is one line of `--set` text: line 1 (CheckAs drops it).
+    const int line = top_origin.contains(k) ? 1 : LineOf(key);
     if (k == "config") continue;
     if (k == "duration") {
-      st.scenario.duration_s = ParseValue(value, NumberSpec("duration", "s", OpenClosed(0.0, 1e6)),
-                                          name, "duration", line)
-                                   .numbers[0];
+      check_top(k, [&](const std::string& file) {
+        st.scenario.duration_s =
+            ParseValue(value, NumberSpec("duration", "s", OpenClosed(0.0, 1e6)), file, "duration",
+                       line)
+                .numbers[0];
+      });
     } else if (k == "seed") {
-      const std::string allowed = "an integer, 0 <= seed <= 18446744073709551615";
-      std::uint64_t seed = 0;
-      bool parsed = false;
-      if (IsPlainScalar(value) && !value.Scalar().empty()) {
-        const std::string& s = value.Scalar();
-        const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), seed);
-        parsed = ec == std::errc() && end == s.data() + s.size();
-      }
-      if (!parsed)
-        Fail(name, LineOf(value, line), "seed", "expected a non-negative integer", Got(value),
-             allowed);
-      st.scenario.seed = seed;
+      check_top(k, [&](const std::string& file) {
+        const std::string allowed = "an integer, 0 <= seed <= 18446744073709551615";
+        std::uint64_t seed = 0;
+        bool parsed = false;
+        if (IsPlainScalar(value) && !value.Scalar().empty()) {
+          const std::string& s = value.Scalar();
+          const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), seed);
+          parsed = ec == std::errc() && end == s.data() + s.size();
+        }
+        if (!parsed)
+          Fail(file, LineOf(value, line), "seed", "expected a non-negative integer", Got(value),
+               allowed);
+        st.scenario.seed = seed;
+      });
     } else if (k == "commands") {
       commands = value;
       commands_line = line;
@@ -955,8 +979,12 @@ Scenario LoadScenario(const std::string& text, const std::string& name,
   for (const std::string& assignment : section_overrides) ApplyOverride(&st, assignment);
 
   CheckCrossKeys(st);
-  if (commands.IsDefined()) ParseCommands(&st, commands, commands_line);
-  if (events.IsDefined()) ParseEvents(&st, events, events_line);
+  if (commands.IsDefined()) {
+    check_top("commands", [&](const std::string&) { ParseCommands(&st, commands, commands_line); });
+  }
+  if (events.IsDefined()) {
+    check_top("events", [&](const std::string&) { ParseEvents(&st, events, events_line); });
+  }
   RejectNotAvailableYet(st);
   st.scenario.warnings = InertKeyWarnings(st);
 

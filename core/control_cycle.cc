@@ -51,7 +51,6 @@ void ControlCycle::ApplyCommand(const Command& command, const Pose2& estimate, d
   if (lease_active_) lease_until_s_ = t_s + timeout;
 }
 
-
 // In hold the law resists a steady force along the heading (a cable's pull,
 // a slope) only through K_x x_e, so the robot settles F/((K_v + θ₂) K_x)
 // short. An integral of x_e while the reference is at rest removes that:
@@ -60,10 +59,8 @@ void ControlCycle::ApplyCommand(const Command& command, const Pose2& estimate, d
 // robot is nearly still and not on saturated cycles, and bounded to
 // |K_i ∫x_e dt| ≤ 0.1 v_max (anti-windup); cleared whenever the robot is not
 // holding.
-double ControlCycle::HoldIntegral(const CycleRecord& r) {
-  const bool holding = planner_.mode() == MotionMode::kHold && r.reference.twist.v == 0.0 &&
-                       r.reference.twist.w == 0.0 && r.reference.accel.v == 0.0 &&
-                       r.reference.accel.w == 0.0;
+double ControlCycle::HoldIntegral(const CycleRecord& r, bool reference_stationary) {
+  const bool holding = planner_.mode() == MotionMode::kHold && reference_stationary;
   const double k_i = params_.controller.hold_integral.value_or(0.5 * gains_.kx * gains_.kx);
   if (!holding || !(k_i > 0.0)) {
     hold_integral_m_s_ = 0.0;
@@ -163,13 +160,15 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
 
   // Step 4: the planner's reference; step 5: pose error and the law.
   r.reference = planner_.Step(in.t_s, estimate);
+  const bool reference_stationary = r.reference.twist.v == 0.0 && r.reference.twist.w == 0.0 &&
+                                    r.reference.accel.v == 0.0 && r.reference.accel.w == 0.0;
   if (r.reference.track) {
     r.error = ComputePoseError(estimate, r.reference.pose);
     gains_ = GainsAt(design_.schedule, r.reference.twist.v);  // scheduled with v_r
     gains_.lookahead_m = params_.controller.lookahead_m;
     gains_.lookahead_time_s = params_.controller.lookahead_time_s;
     Twist2 raw = TrackingLaw(params_.controller.law, gains_, r.error, r.reference.twist);
-    raw.v += HoldIntegral(r);
+    raw.v += HoldIntegral(r, reference_stationary);
     const LimitedTwist limited = LimitTwist(params_.limits, geometry_, raw);
     r.desired = limited.twist;
     r.clamped = limited.clamped;
@@ -209,8 +208,7 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   mi.v_enc = speeds.v;
   mi.w_enc = speeds.w;
   mi.halted = halted;
-  mi.reference_stationary = r.reference.twist.v == 0.0 && r.reference.twist.w == 0.0 &&
-                            r.reference.accel.v == 0.0 && r.reference.accel.w == 0.0;
+  mi.reference_stationary = reference_stationary;
   mi.last_cycle_saturated = mrac_.saturated_prev;
   const MracOutput mo = MracStep(mrac_params_, &mrac_, mi);
   r.theta = mrac_.theta_hat;

@@ -112,7 +112,8 @@ class ControlCycle {
   const MracParams& mrac_params() const { return mrac_params_; }
 
  private:
-  double HoldIntegral(const CycleRecord& r);  // the v_c it adds in hold (controller.hold_integral)
+  // The v_c the hold integral adds this cycle (controller.hold_integral).
+  double HoldIntegral(const CycleRecord& r, bool reference_stationary);
   void ApplyCommand(const Command& command, const Pose2& estimate, double t_s);
 
   Params params_;

@@ -1,5 +1,10 @@
 #include "io/summary_json.h"
 
+#include <fstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
 namespace diffctl {
 
 nlohmann::ordered_json SummaryToJson(const RunSummary& s) {
@@ -66,6 +71,12 @@ nlohmann::ordered_json SummaryToJson(const RunSummary& s) {
   j["final_mode"] = s.final_mode;
   j["final_pose"] = {s.final_pose.x, s.final_pose.y, s.final_pose.h};
   return j;
+}
+
+void WriteSummaryFile(const std::string& path, const nlohmann::ordered_json& summary) {
+  std::ofstream out(path);
+  out << summary.dump(2) << '\n';
+  if (!out) throw std::runtime_error(fmt::format("cannot write the summary '{}'", path));
 }
 
 }  // namespace diffctl

@@ -1,6 +1,8 @@
 // The run summary as JSON (DESIGN.md §8).
 #pragma once
 
+#include <string>
+
 #include <nlohmann/json.hpp>
 
 #include "runtime/lockstep.h"
@@ -8,5 +10,9 @@
 namespace diffctl {
 
 nlohmann::ordered_json SummaryToJson(const RunSummary& summary);
+
+/// Writes `summary` to `path` (2-space indented, a newline at the end);
+/// throws std::runtime_error naming the file when it cannot.
+void WriteSummaryFile(const std::string& path, const nlohmann::ordered_json& summary);
 
 }  // namespace diffctl

@@ -111,12 +111,13 @@ def sig(x, digits=3):
 
 # --- what each experiment measures, from its summary and log -------------
 
-def camera_rms(sigma_xy, sigma_h):
-    return sigma_xy * math.sqrt(2.0), sigma_h
+# The Kalman files' camera (scenarios/chapter/kalman_*.yaml: vision.sigma_xy, sigma_h).
+KALMAN_CAMERA_SIGMA_XY, KALMAN_CAMERA_SIGMA_H = 0.005, 0.02
 
 
-def kalman_cell(s, rows, sigma_xy=0.005, sigma_h=0.02):
-    cam_xy, cam_h = camera_rms(sigma_xy, sigma_h)
+def kalman_cell(s):
+    # The camera alone is off by σ√2 in position (RMS of two axes) and σ_h in heading.
+    cam_xy, cam_h = KALMAN_CAMERA_SIGMA_XY * math.sqrt(2.0), KALMAN_CAMERA_SIGMA_H
     return (f"estimate RMS {mm(s['ekf_rmse_xy_m'])} and {sig(s['ekf_rmse_h_rad'])} rad against "
             f"the camera's own {mm(cam_xy)} and {sig(cam_h)} rad; NEES {s['ekf_nees_mean']:.2f} "
             f"(3 is consistent); {s['vision_rejected']} fixes rejected")
@@ -176,7 +177,7 @@ def arrival_times(s):
     return ", ".join(f"{e['t']:.1f} s" for e in s["arrival_events"]) or "none"
 
 
-def trajectory_cell(s, rows):
+def trajectory_cell(s):
     return (f"{s['arrivals']} arrivals (at {arrival_times(s)}), {s['aborts']} aborts; cross-track "
             f"max {mm(s['max_cross_track_m'])}, RMS {mm(s['rms_cross_track_m'])}; final error "
             f"{mm(s['final_position_error_m'])}, {sig(s['final_heading_error_rad'], 2)} rad")
@@ -214,7 +215,7 @@ EXPERIMENTS = [
 ]
 
 # Baselines: (scenario id, [(label, --set list)]); the first is the file as it is.
-def FigureKey(label):
+def figure_key(label):
     """A variant's label as a figure-name part: lower case, [a-z0-9_] only
     ("1.5× mass and inertia, adaptation off" -> "heavy_adaptation_off")."""
     label = label.replace("1.5× mass and inertia", "heavy").replace("planner.mode: ", "planner_")
@@ -377,14 +378,12 @@ def main():
 
     # --- experiments ---
     rows_out = []
-    runs = {}
     for exp_id, title, chapter in EXPERIMENTS:
         scenario = CHAPTER + exp_id + ".yaml"
         s, rows = runner.sim(exp_id, scenario)
-        runs[exp_id] = (s, rows)
         sets_text = ""
         if exp_id.startswith("kalman"):
-            cell = kalman_cell(s, rows)
+            cell = kalman_cell(s)
             figure(exp_id + ".ekf_rmse_xy_m", s["ekf_rmse_xy_m"], "m")
             figure(exp_id + ".ekf_nees_mean", s["ekf_nees_mean"], "")
         elif exp_id == "set_point":
@@ -411,7 +410,6 @@ def main():
             figure(exp_id + ".max_cross_track_m", s["max_cross_track_m"], "m")
         elif exp_id.startswith("tuning"):
             ghost = runner.sim(exp_id + "_ghost", scenario, ["planner.mode=ghost"])
-            runs[exp_id + "_ghost"] = ghost
             calibrated = runner.sim(exp_id + "_calibrated", scenario,
                                     ["controller.calibrated_speeds=true"], log=False)[0]
             cell = tuning_cell(s, rows, ghost, calibrated)
@@ -423,7 +421,7 @@ def main():
             figure(exp_id + ".rms_cross_track_m", s["rms_cross_track_m"], "m")
             figure(exp_id + ".ghost_rms_cross_track_m", ghost[0]["rms_cross_track_m"], "m")
         else:
-            cell = trajectory_cell(s, rows)
+            cell = trajectory_cell(s)
             figure(exp_id + ".max_cross_track_m", s["max_cross_track_m"], "m")
             figure(exp_id + ".final_position_error_m", s["final_position_error_m"], "m")
         command = f"`diffctl sim {scenario}`{sets_text}"
@@ -447,14 +445,13 @@ def main():
     with open(os.path.join(ROOT, args.figures), "w") as f:
         json.dump({"figures": figures}, f, indent=1)
         f.write("\n")
-    if args.figures_only:
-        print(f"results.py: {len(figures)} figures in {args.figures}")
-        return
-    write_page(args, pages, rows_out, baseline_tables, kalman_lines, figures)
+    print(f"results.py: {len(figures)} figures in {args.figures}")
+    if not args.figures_only:
+        write_page(args, pages, rows_out, baseline_tables, kalman_lines)
 
 
 def timing_rows(runner, args, figure, rows_out):
-    timing_summary, timing = timing_row(runner, args.timing_seconds)
+    _, timing = timing_row(runner, args.timing_seconds)
     figure("timing.control_period_mean_ms", timing["control_period_mean_ms"], "ms", "lower")
     figure("timing.control_period_error_max_us", timing["control_period_error_max_us"], "us")
     figure("timing.control_overruns", timing["control_overruns"], "")
@@ -474,7 +471,6 @@ def timing_rows(runner, args, figure, rows_out):
                      f"{args.timing_seconds:g} --summary out/timing.json`", "—"))
 
 
-
 def baselines(runner, figure):
     baseline_tables = []
     for scen_id, mode, calibrated in BASELINE_SCENARIOS:
@@ -492,7 +488,7 @@ def baselines(runner, figure):
             cells = [spread_cell(stats.get(k)) for k, _ in BASELINE_METRICS]
             aborts = stats.get("aborts", {}).get("max", 0) or 0
             lines.append((label, sets, cells, aborts))
-            key = FigureKey(label)
+            key = figure_key(label)
             figure(f"baseline.{scen_id}.{key}.rms_cross_track_m",
                    (stats.get("rms_cross_track_m") or {}).get("mean"), "m")
         baseline_tables.append((scen_id, mode, calibrated, lines))
@@ -507,7 +503,7 @@ def baselines(runner, figure):
     return baseline_tables, kalman_lines
 
 
-def write_page(args, pages, rows_out, baseline_tables, kalman_lines, figures):
+def write_page(args, pages, rows_out, baseline_tables, kalman_lines):
     commit = git("rev-parse", "--short", "HEAD")
     dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
     out = []
@@ -537,13 +533,15 @@ def write_page(args, pages, rows_out, baseline_tables, kalman_lines, figures):
       f"Cross-track is the true robot's distance to the commanded path; the estimate RMS is the "
       f"filter's error against the truth.\n")
     w("How to read them:\n")
-    w("- *odometry only* turns the camera off. Where the simulated wheels are exact (set_point, "
-      "the Kalman runs) odometry alone is better than any camera over runs this short; where "
-      "they are 0.2–1 % off (the field cases, the tuning study) or a wheel is held, it drifts. "
-      "The camera is what bounds the error over time.")
+    w("- *odometry only* turns the camera off. Where the simulated wheels have the nominal "
+      "radii (set_point; the Kalman runs, with a little slip) odometry alone is better than the "
+      "camera over runs this short; where they are 0.2–1 % off (the field cases, the tuning "
+      "study) or a wheel is held, it drifts. The camera is what bounds the error over time.")
     w("- *pure_pursuit* has no K_y: its rows are the same for every tuning file.")
     w("- *adaptation off* changes little on the nominal robot, whose model is right; the 1.5× "
-      "mass and inertia rows show what the adaptation is for.")
+      "mass and inertia rows show what the adaptation is for (the field cases), and where it "
+      "does harm: with the wheel held, the heavy robot does worse with adaptation than without "
+      "(set_velocity_blocked_covered).")
     w("- *nominal geometry* / *calibrated speeds* switch `controller.calibrated_speeds` "
       "(docs/dynamics.md); *planner.mode* switches between the chapter's jumping virtual "
       "points and the ghost.\n")
@@ -567,8 +565,8 @@ def write_page(args, pages, rows_out, baseline_tables, kalman_lines, figures):
     with open(os.path.join(ROOT, args.docs, "results.md"), "w") as f:
         f.write("\n".join(out))
     print(f"results.py: {os.path.join(args.docs, 'results.md')}, {len(rows_out)} experiments, "
-          f"{sum(len(t[3]) for t in baseline_tables) + len(kalman_lines)} baselines, plots in {pages}/, "
-          f"{len(figures)} figures in {args.figures}")
+          f"{sum(len(t[3]) for t in baseline_tables) + len(kalman_lines)} baselines, plots in "
+          f"{pages}/")
 
 
 if __name__ == "__main__":

@@ -243,9 +243,15 @@ TEST(ScenarioLoader, SetReplacesTopLevelKeys) {
   // A key the file lacks is added.
   const std::vector<std::string> add = {"events=[{t: 0.5, duration: 0.1, event: vision_blackout}]"};
   EXPECT_EQ(LoadScenarioText("duration: 1\n", kName, "scenarios", add).events.size(), 1u);
-  // Checked like the file's own keys.
-  EXPECT_THAT(ErrorOf([&] { load({"duration=-1"}); }), HasSubstr("duration: out of range"));
-  EXPECT_THAT(ErrorOf([&] { load({"events=[{t: 0, event: nosuch}]"}); }), HasSubstr("nosuch"));
+  // Checked like the file's own keys, and the errors name the --set.
+  EXPECT_THAT(ErrorOf([&] { load({"duration=-1"}); }),
+              StartsWith("--set duration=-1: duration: out of range"));
+  EXPECT_THAT(ErrorOf([&] { load({"seed=x"}); }),
+              StartsWith("--set seed=x: seed: expected a non-negative integer"));
+  EXPECT_THAT(ErrorOf([&] { load({"events=[{t: 0, event: nosuch}]"}); }),
+              AllOf(StartsWith("--set events=[{t: 0, event: nosuch}]: "), HasSubstr("nosuch")));
+  EXPECT_THAT(ErrorOf([&] { load({"commands=5"}); }),
+              StartsWith("--set commands=5: commands: expected a list of commands"));
   EXPECT_THAT(ErrorOf([&] { load({"events=[1"}); }),
               StartsWith("--set events=[1: the value is not YAML"));
 }

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "config/scenario.h"
+#include "core/gain_design.h"
 #include "runtime/lockstep.h"
 
 namespace diffctl {
@@ -87,11 +88,20 @@ TEST(ChapterScenarios, KalmanFilterSmoothsTheCamera) {
 TEST(ChapterScenarios, SetPointArrivesAndTheCableCostsOneToTwoCentimetres) {
   for (const char* mode : {"chapter", "ghost"}) {
     const std::string m = std::string("planner.mode=") + mode;
+    const Scenario s = Load("set_point.yaml", {m});
     const RunSummary cable = RunChapter("set_point.yaml", {m});
     EXPECT_EQ(cable.final_mode, "hold") << mode;
     EXPECT_EQ(cable.aborts, 0) << mode;
     EXPECT_GT(cable.final_position_error_m, 0.01) << mode;
     EXPECT_LT(cable.final_position_error_m, 0.025) << mode;
+    // At rest in hold, v_c = K_x x_e and the inner loop's F = (K_v + θ̂₂) v_c
+    // holds the pull F_p: x_e = F_p/((K_v + θ̂₂) K_x), with K_x the schedule's
+    // at v_r = 0 and F_p = 0.02 N along the path (5 %: the estimate's noise).
+    ASSERT_EQ(s.events.size(), 1u);
+    const double pull = std::hypot(s.events[0].force_N[0], s.events[0].force_N[1]);
+    const double kx = GainsAt(DesignGains(s.params, GainContextOf(s)).schedule, 0.0).kx;
+    const double expected = pull / ((s.params.controller.kv + cable.final_theta[1]) * kx);
+    EXPECT_NEAR(cable.final_position_error_m, expected, 0.05 * expected) << mode;
     const RunSummary free = RunChapter("set_point.yaml", {m, "events=[]"});
     EXPECT_EQ(free.arrivals, 1) << mode;
     EXPECT_EQ(free.final_mode, "hold") << mode;
@@ -134,11 +144,20 @@ TEST(ChapterScenarios, BlockedWheelAndCoveredCodeThenTheRobotResumesItsLine) {
       halt_v = x.measured.v;
     }
   }
-  EXPECT_GT(turned, 1.0);         // pivots more than 1 rad about the held wheel
-  EXPECT_GT(r.max_cross_track_m, 0.03);  // and leaves its line
-  EXPECT_LT(worst_late, 0.015);   // back within 1.5 cm 2 s after the blackout
-  EXPECT_EQ(fused_blind, 0);      // blind
-  EXPECT_LT(blind_error, 0.005);  // odometry alone holds within 5 mm for 3 s
+  // Held still, the left wheel is the pivot: ḣ = v_R/L. Over the second the
+  // right wheel averages well above L·1 rad/s = 7 cm/s (it was at 0.3 m/s),
+  // so the heading turns by more than 1 rad; and the robot leaves its line
+  // by more than the arrival tolerances it is otherwise held within.
+  EXPECT_GT(turned, 1.0);
+  EXPECT_GT(r.max_cross_track_m, 0.03);
+  // Back within 1.5 cm of its line from 2 s after the blackout (the ghost
+  // waited on its leash, MATH.md §3) until the halt.
+  EXPECT_LT(worst_late, 0.015);
+  EXPECT_EQ(fused_blind, 0);  // blind
+  // Odometry alone for 3 s, at most 0.9 m at 0.3 m/s: within 5 mm, 0.5 % of
+  // the distance, with the radii the bias filter learnt before the blackout
+  // (off by 0.2 % in the file) and 0.2 % slip a step.
+  EXPECT_LT(blind_error, 0.005);
   EXPECT_TRUE(seen_after);
   EXPECT_TRUE(first_after_accepted);
   EXPECT_EQ(r.vision_reinitialized, 0);
