@@ -362,6 +362,8 @@ def main():
         fail("--seeds must be at least 1")
     if not os.path.isfile(os.path.join(ROOT, args.bin)) and not os.path.isfile(args.bin):
         fail(f"no diffctl at {args.bin}: build first (./dev build)")
+    # Before this script rewrites its own pages: did the tree differ from the commit?
+    dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
     runner = Runner(args)
     pages = os.path.join(args.docs, "results")
     if not args.figures_only:
@@ -447,7 +449,7 @@ def main():
         f.write("\n")
     print(f"results.py: {len(figures)} figures in {args.figures}")
     if not args.figures_only:
-        write_page(args, pages, rows_out, baseline_tables, kalman_lines)
+        write_page(args, pages, rows_out, baseline_tables, kalman_lines, dirty)
 
 
 def timing_rows(runner, args, figure, rows_out):
@@ -503,9 +505,8 @@ def baselines(runner, figure):
     return baseline_tables, kalman_lines
 
 
-def write_page(args, pages, rows_out, baseline_tables, kalman_lines):
+def write_page(args, pages, rows_out, baseline_tables, kalman_lines, dirty):
     commit = git("rev-parse", "--short", "HEAD")
-    dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
     out = []
     w = out.append
     w("# Results: the chapter's experiments, reproduced\n")
