@@ -937,7 +937,10 @@ Scenario LoadScenario(const std::string& text, const std::string& name,
 
   YAML::Node commands, events;
   int commands_line = 1, events_line = 1;
-  for (const auto& [key, value] : entries) {
+  for (const auto& entry : entries) {
+    // Named, not structured bindings: the lambdas below capture them (clang 14).
+    const YAML::Node& key = entry.first;
+    const YAML::Node& value = entry.second;
     const std::string& k = key.Scalar();
     // A replaced key's value is one line of `--set` text: line 1 (CheckAs drops it).
     const int line = top_origin.contains(k) ? 1 : LineOf(key);
