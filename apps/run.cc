@@ -134,7 +134,11 @@ int RunRealtime(const RunOptions& o) {
                s.mode == MotionMode::kHalted ? fmt::format("  ({})", HaltReasonName(s.halt_reason))
                                              : std::string());
   };
-  const NodeSummary sum = RunRealtimeNode(scenario, o.duration_s, log.get(), g_stop, status, &hooks);
+  // The robot: the simulated one (its plant, camera and events).
+  MonotonicClock clock;
+  SimRobot robot(scenario, &clock);
+  const NodeSummary sum = RunRealtimeNode(scenario, NodeParts{robot, robot, &robot}, o.duration_s,
+                                          log.get(), g_stop, status, &hooks);
   if (server) server->Stop();
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);

@@ -381,6 +381,12 @@ std::vector<KeySpec> BuildSchema() {
   k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.max_path_points),
                       {"planner.max_path_points", "", Closed(2, 1e7),
                        "capacity of follow_path (allocated once)", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.path_tolerance_m),
+                      {"planner.path_tolerance", "m", Closed(0, 1),
+                       "follow_path passes within this of every point (0: through each)", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.path_slots),
+                      {"planner.path_slots", "", Closed(2, 64),
+                       "follow_path plans prepared ahead per command source", kNow}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.max_trajectory_points),
                       {"planner.max_trajectory_points", "", Closed(1, 1e6),
                        "capacity of set_trajectory (allocated once)", kNow}));

@@ -12,6 +12,8 @@
 
 namespace diffctl {
 
+class PathPlan;
+
 enum class CommandType {
   kSetVelocity,         // v [m/s], angle [rad, world frame], optional w [rad/s]
   kSetAngularVelocity,  // w [rad/s], turn in place
@@ -48,6 +50,9 @@ struct Command {
   bool watchdog = false;
   Waypoint target;                   // set_point
   std::span<const Waypoint> points;  // set_trajectory, follow_path
+  // follow_path: the plan prepared where the command arrived (core/path_plan.h),
+  // which the planner swaps in and releases; null: the planner prepares it.
+  PathPlan* plan = nullptr;
 };
 
 /// Checks a command against the limits, the field and the planner's

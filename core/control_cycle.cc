@@ -31,14 +31,18 @@ void ControlCycle::ApplyCommand(const Command& command, const Pose2& estimate, d
   if (!ValidateCommand(command, params_, &why)) {
     ++counters_.commands_rejected;
     last_rejection_ = why;
+    if (command.plan != nullptr) command.plan->Release();  // never driven
     return;
   }
-  if (!planner_.Accept(command, estimate, t_s)) {
+  why.Clear();
+  if (!planner_.Accept(command, estimate, t_s, &why)) {
     ++counters_.commands_rejected;
-    last_rejection_.Set(
-        "%s: does not fit the planner's buffers (planner.max_path_points, "
-        "planner.max_trajectory_points) or the path is degenerate",
-        CommandName(command.type).data());
+    if (why.empty()) {
+      why.Set("%s: does not fit the planner's buffers (planner.max_path_points, "
+              "planner.max_trajectory_points)",
+              CommandName(command.type).data());
+    }
+    last_rejection_ = why;
     return;
   }
   ++counters_.commands_accepted;
@@ -96,7 +100,7 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   if (ok) {
     ekf_.Predict(in.encoders.t_s, motion.distance_m);
     for (const PoseFix& fix : in.fixes) {
-      const FixOutcome outcome = ekf_.Fuse(fix);
+      const FixOutcome outcome = ekf_.FuseDeferred(fix);
       if (outcome == FixOutcome::kAccepted || outcome == FixOutcome::kRejected) {
         r.nis = ekf_.last_nis();
       }
@@ -107,6 +111,7 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
         ++r.fixes_rejected;
       }
     }
+    ekf_.Settle();  // one replay of the later ticks for all of this cycle's fixes
   }
   const Pose2 filtered = in.pose_override != nullptr ? *in.pose_override : ekf_.pose();
   ok = ok && IsFinite(filtered);

@@ -119,7 +119,12 @@ Ekf::Ekf(const EkfParams& params, const DriveGeometry& geometry, double period_s
   if (!finite_nonneg(params.history_s))
     throw std::invalid_argument("Ekf: history_s must be finite and >= 0");
   const double entries = std::ceil(params.history_s / period_s) + 2.0;
-  if (entries > 1e6) throw std::invalid_argument("Ekf: history ring over 1e6 entries");
+  if (entries > kMaxHistoryEntries) {
+    throw std::invalid_argument(
+        "Ekf: ekf.history_s / controller.period gives a history ring over " +
+        std::to_string(kMaxHistoryEntries) + " entries (the replay of a late fix costs one "
+        "prediction an entry)");
+  }
   gate_d2_ = ChiSquare3Quantile(params.gate_probability);  // throws outside (0, 1)
   vision_var_ << params.vision_sigma_xy_m * params.vision_sigma_xy_m,
       params.vision_sigma_xy_m * params.vision_sigma_xy_m,
@@ -141,6 +146,7 @@ void Ekf::Reset(const Pose2& pose, double t_s) {
   e.d_left_m = e.d_right_m = 0.0;
   head_ = 0;
   size_ = 1;
+  stale_age_ = 0;
   rejection_streak_ = 0;
   initialized_from_fix_ = false;
   last_nis_ = 0.0;
@@ -249,6 +255,7 @@ void Ekf::Propagate(const Entry& in, double d_l, double d_r, double tick_s, doub
 }
 
 void Ekf::Predict(double t_s, const WheelPair<double>& wheel_distance_m) {
+  Settle();
   const Entry& last = ring_[head_];
   double d_l = wheel_distance_m.left, d_r = wheel_distance_m.right;
   if (!std::isfinite(t_s) || !std::isfinite(d_l) || !std::isfinite(d_r)) {
@@ -330,16 +337,27 @@ FixOutcome Ekf::Correct(const Vector3d& z, Entry* e) {
   return FixOutcome::kAccepted;
 }
 
-void Ekf::Repredict(int from_age) {
+void Ekf::Replay(int from_age, int to_age) {
   // Ticks after the corrected one, replayed from their stored inputs (MATH.md §7.1 "Latency").
-  for (int age = from_age - 1; age >= 0; --age) {
+  for (int age = from_age - 1; age >= to_age; --age) {
     const Entry& prev = ring_[Index(age + 1)];
     Entry& cur = ring_[Index(age)];
     Propagate(prev, cur.d_left_m, cur.d_right_m, cur.t_s - prev.t_s, 1.0, &cur);
   }
 }
 
+void Ekf::Settle() {
+  if (stale_age_ > 0) Replay(stale_age_, 0);
+  stale_age_ = 0;
+}
+
 FixOutcome Ekf::Fuse(const PoseFix& fix) {
+  const FixOutcome outcome = FuseDeferred(fix);
+  Settle();
+  return outcome;
+}
+
+FixOutcome Ekf::FuseDeferred(const PoseFix& fix) {
   if (!std::isfinite(fix.t_s) || !IsFinite(fix.pose)) {
     ++counters_.nonfinite;
     return FixOutcome::kNonFinite;
@@ -355,14 +373,28 @@ FixOutcome Ekf::Fuse(const PoseFix& fix) {
     return FixOutcome::kTooOld;
   }
   const Vector3d z(fix.pose.x, fix.pose.y, fix.pose.h);
-  // Newest entry k with t_k ≤ t_c + 1 ns.
-  int age = 0;
-  while (age < oldest_age && ring_[Index(age)].t_s > t_c + kTimeMatch_s) ++age;
+  // Newest entry k with t_k ≤ t_c + 1 ns: the ring's times fall with age, so
+  // a binary search for the smallest such age.
+  int lo = 0, hi = oldest_age;
+  while (lo < hi) {
+    const int mid = (lo + hi) / 2;
+    if (ring_[Index(mid)].t_s > t_c + kTimeMatch_s) {
+      lo = mid + 1;
+    } else {
+      hi = mid;
+    }
+  }
+  const int age = lo;
+  // The entry the fix is fused at must hold the fixes fused before it.
+  if (stale_age_ > age) {
+    Replay(stale_age_, age);
+    stale_age_ = age;
+  }
   const Entry& at = ring_[Index(age)];
   if (age == 0 || t_c - at.t_s <= kTimeMatch_s) {
-    // At a tick: correct that entry in place, then replay the later ticks.
+    // At a tick: correct that entry in place; the later ticks wait for Settle.
     const FixOutcome outcome = Correct(z, &ring_[Index(age)]);
-    if (outcome != FixOutcome::kRejected) Repredict(age);
+    if (outcome != FixOutcome::kRejected) stale_age_ = age;
     return outcome;
   }
   // Inside tick j = the entry one newer: α of its input, correct, the remaining 1 − α.
@@ -375,7 +407,7 @@ FixOutcome Ekf::Fuse(const PoseFix& fix) {
   const double t_j = tick.t_s;
   Propagate(scratch_, tick.d_left_m, tick.d_right_m, tick_s, 1.0 - alpha, &tick);
   tick.t_s = t_j;
-  Repredict(age - 1);
+  stale_age_ = age - 1;
   return outcome;
 }
 

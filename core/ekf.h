@@ -98,6 +98,19 @@ class Ekf {
   /// this one (out-of-order arrival) is superseded.
   FixOutcome Fuse(const PoseFix& fix);
 
+  /// Fuse without the re-prediction of the later ticks: several fixes of one
+  /// cycle share one replay, done by Settle() (or the next Predict or Fuse).
+  /// Work per cycle is then bounded by the ring, whatever the number of fixes:
+  /// at most history_capacity() predictions plus O(log capacity) and one
+  /// update per fix. Read the state only after Settle().
+  FixOutcome FuseDeferred(const PoseFix& fix);
+  /// Replays the ticks after the oldest fix fused since the last Settle.
+  void Settle();
+
+  /// Largest history ring (ceil(history_s / period_s) + 2 entries): the
+  /// replay of a late fix costs one prediction an entry, ~0.1–0.2 µs each.
+  static constexpr int kMaxHistoryEntries = 4096;
+
   /// x̂ pose, h wrapped to [−π, π).
   Pose2 pose() const;
   /// P pose block (3×3).
@@ -169,8 +182,8 @@ class Ekf {
                  Entry* out) const;
   /// Gate-and-update of `e` with z; returns the outcome and updates counters and the streak.
   FixOutcome Correct(const Eigen::Vector3d& z, Entry* e);
-  /// Re-predicts ring entries after index `from` up to the newest.
-  void Repredict(int from);
+  /// Re-predicts the entries from age `from_age` − 1 down to `to_age` from their inputs.
+  void Replay(int from_age, int to_age);
   int Index(int age) const;  // ring index of the entry `age` ticks before the newest
 
   EkfParams params_;
@@ -184,6 +197,7 @@ class Ekf {
   int rejection_streak_ = 0;
   bool initialized_from_fix_ = false;
   double last_nis_ = 0.0;
+  int stale_age_ = 0;  // entries younger than this wait for Settle's replay (0: none)
   EkfCounters counters_;
 };
 

@@ -17,6 +17,9 @@ constexpr double kChapterTurnGain = 6.0;   // [rad/s²]
 constexpr double kChapterTurnAccel = 3.0;  // [rad/s²]
 // The leash rate changes from 1 to 0 in no less than this (ghost mode).
 constexpr double kLeashSlew_s = 0.5;
+// A velocity command within these of the running one renews it (IsRenewal).
+constexpr double kRenewSpeedFraction = 0.01;  // of limits.v_max, limits.w_max
+constexpr double kRenewAngle_rad = 0.01;
 
 }  // namespace
 
@@ -78,13 +81,23 @@ Planner::Planner(const Params& p)
       ramps_(ResolvePlannerRamps(p)),
       period_s_(p.controller.period_s),
       targets_(new Waypoint[std::max(1, p.planner.max_trajectory_points)]),
-      path_(std::max(2, p.planner.max_path_points)),
-      path_profile_(8 * std::max(2, p.planner.max_path_points) + 64),
-      path_points_(new Waypoint[std::max(2, p.planner.max_path_points)]) {
+      own_plan_(p) {
   reference_.track = false;
 }
 
+void Planner::ReleasePlan() {
+  if (held_ == nullptr) return;
+  if (plan_ == held_) plan_ = nullptr;
+  if (command_.plan == held_) {
+    command_.plan = nullptr;
+    command_.points = {};
+  }
+  held_->Release();
+  held_ = nullptr;
+}
+
 void Planner::Clear() {
+  ReleasePlan();
   last_x_e_ = 0.0;
   queue_head_ = queue_size_ = 0;
   target_ = {};
@@ -103,16 +116,34 @@ void Planner::PushSegment(const Segment& s) {
   ++queue_size_;
 }
 
-Planner::Segment Planner::MakeTurn(const Pose2& at, double goal_h) const {
+Planner::Segment Planner::MakeTurn(const Pose2& at, double goal_h, double w0) const {
   Segment s;
   s.anchor = at;
   const double delta = WrapAngle(goal_h - at.h);
   s.kind = planner_.mode == PlannerMode::kChapter ? SegmentKind::kChapterTurn : SegmentKind::kTurn;
   s.direction = WrapAngle(goal_h);
   s.turn_sign = delta >= 0.0 ? 1.0 : -1.0;
+  s.v0 = std::max(0.0, w0);
   s.trapezoid =
-      TrapezoidProfile(std::abs(delta), 0.0, ramps_.turn_rate_radps, ramps_.turn_accel_radps2);
+      TrapezoidProfile(std::abs(delta), s.v0, ramps_.turn_rate_radps, ramps_.turn_accel_radps2);
   return s;
+}
+
+bool Planner::IsRenewal(const Command& cmd) const {
+  // A live client renews a velocity command to keep the watchdog's lease;
+  // one that changes (almost) nothing must not re-plan the motion from rest.
+  const MotionMode m =
+      cmd.type == CommandType::kSetVelocity ? MotionMode::kVelocity : MotionMode::kAngularVelocity;
+  if (mode_ != m || command_.type != cmd.type || command_.robot_frame != cmd.robot_frame ||
+      command_.has_w != cmd.has_w) {
+    return false;
+  }
+  const bool set_velocity = cmd.type == CommandType::kSetVelocity;
+  const bool uses_w = !set_velocity || cmd.has_w;
+  return std::abs(cmd.v_mps - command_.v_mps) <= kRenewSpeedFraction * limits_.v_max_mps &&
+         (!uses_w ||
+          std::abs(cmd.w_radps - command_.w_radps) <= kRenewSpeedFraction * limits_.w_max_radps) &&
+         (!set_velocity || std::abs(WrapAngle(cmd.angle_rad - command_.angle_rad)) <= kRenewAngle_rad);
 }
 
 Planner::Segment Planner::MakeLine(const Pose2& from, double direction, double distance,
@@ -173,13 +204,17 @@ double Planner::SegmentDuration(const Segment& s) const {
   }
 }
 
-bool Planner::Accept(const Command& cmd, const Pose2& estimate, double t_s) {
+bool Planner::Accept(const Command& cmd, const Pose2& estimate, double t_s, Message* why) {
   switch (cmd.type) {
     case CommandType::kHalt:
       Halt(estimate);
       return true;
     case CommandType::kSetVelocity:
     case CommandType::kSetAngularVelocity:
+      if (IsRenewal(cmd)) {
+        command_.watchdog = cmd.watchdog;  // the reference runs on as it was
+        return true;
+      }
       Clear();
       command_ = cmd;
       command_.points = {};
@@ -205,21 +240,26 @@ bool Planner::Accept(const Command& cmd, const Pose2& estimate, double t_s) {
       return true;
     }
     case CommandType::kFollowPath: {
-      const int n = static_cast<int>(cmd.points.size());
-      if (n < 2 || n > std::max(2, planner_.max_path_points)) return false;
-      std::copy(cmd.points.begin(), cmd.points.end(), path_points_.get());
-      if (!path_.Fit({path_points_.get(), static_cast<size_t>(n)})) return false;
-      PathSpeedLimits lim;
-      lim.v_mps = cmd.v_mps;
-      lim.accel_mps2 = ramps_.accel_mps2;
-      lim.w_max_radps = ramps_.turn_rate_radps;
-      lim.angular_accel_max_radps2 = ramps_.turn_accel_radps2;
-      lim.wheel_speed_max_mps = geometry_.wheel_radius_m * limits_.wheel_speed_max_radps / 1.2;
-      lim.track_width_m = geometry_.track_width_m;
-      if (!path_profile_.Build(path_, lim)) return false;
+      // A plan prepared where the command arrived is swapped in; one that
+      // was not is prepared here, into the planner's own plan.
+      PathPlan* plan = cmd.plan;
+      if (plan == nullptr) {
+        Message local;
+        const bool own_active = plan_ == &own_plan_ && mode_ == MotionMode::kPath;
+        if (!own_plan_.Prepare(cmd, why != nullptr ? why : &local)) {
+          if (own_active) HoldAt(ghost_);  // the path it drove is gone
+          return false;
+        }
+        plan = &own_plan_;
+      } else if (!plan->valid()) {
+        if (why != nullptr) *why = plan->error();
+        plan->Release();
+        return false;
+      }
       Clear();
-      command_ = cmd;
-      command_.points = {path_points_.get(), static_cast<size_t>(n)};
+      plan_ = plan;
+      if (plan != &own_plan_) held_ = plan;
+      command_ = plan->command();
       mode_ = MotionMode::kPath;
       StartPath(estimate, t_s);
       return true;
@@ -257,10 +297,21 @@ void Planner::StartVelocity(const Pose2& estimate, double t_s) {
     if (turn_first) PushSegment(MakeTurn(estimate, psi));
     PushSegment(MakeChapterPoints(psi, v_f));
   } else {
-    if (turn_first && moving) {  // come to rest along the present motion, then turn
-      PushSegment(MakeStop());
+    // Already turning in place towards ψ (a new direction while the turn of
+    // the last one runs): the turn goes on from the ghost at its present rate.
+    const double w_now = reference_.track ? reference_.twist.w : 0.0;
+    const bool turning_on = turn_first && moving && segment_.kind == SegmentKind::kTurn &&
+                            std::abs(v0) <= kStill &&
+                            WrapAngle(psi - reference_.pose.h) * w_now > 0.0;
+    if (turning_on) {
+      ghost_ = reference_.pose;
+      PushSegment(MakeTurn(reference_.pose, psi, std::abs(w_now)));
+    } else {
+      if (turn_first && moving) {  // come to rest along the present motion, then turn
+        PushSegment(MakeStop());
+      }
+      if (turn_first) PushSegment(MakeTurn(estimate, psi));
     }
-    if (turn_first) PushSegment(MakeTurn(estimate, psi));
     Segment go;
     go.kind = SegmentKind::kVelocity;
     go.anchor = {estimate.x, estimate.y, set_velocity ? psi : estimate.h};
@@ -327,8 +378,8 @@ void Planner::StartLeg(int index, const Pose2& from, double t_s) {
 
 void Planner::StartPath(const Pose2& estimate, double t_s) {
   int hint = 0;
-  const PathSpline::Sample start = path_.Evaluate(0.0, &hint);
-  const PathSpline::Sample end = path_.Evaluate(path_.length_m(), &hint);
+  const PathSpline::Sample start = plan_->spline().Evaluate(0.0, &hint);
+  const PathSpline::Sample end = plan_->spline().Evaluate(plan_->spline().length_m(), &hint);
   target_.active = true;
   target_.index = 0;
   target_.count = 1;
@@ -397,7 +448,8 @@ void Planner::NextSegment(double t_s) {
       case SegmentKind::kTurn:
       case SegmentKind::kChapterTurn:
         next = MakeTurn(
-            ghost_, next.aim ? (can_aim ? std::atan2(aim_dy, aim_dx) : ghost_.h) : next.direction);
+            ghost_, next.aim ? (can_aim ? std::atan2(aim_dy, aim_dx) : ghost_.h) : next.direction,
+            next.v0);
         break;
       case SegmentKind::kVelocity:
         next.anchor = {ghost_.x, ghost_.y, next.to_rest ? ghost_.h : next.direction};
@@ -410,10 +462,10 @@ void Planner::NextSegment(double t_s) {
     if (segment_.kind == SegmentKind::kPath) {
       path_hint_ = profile_hint_ = 0;
       path_braking_ = false;
-      path_ring_[0] = {0.0, 0.0, path_.Evaluate(0.0, &path_hint_).pose};
+      path_ring_[0] = {0.0, 0.0, plan_->spline().Evaluate(0.0, &path_hint_).pose};
       path_ring_[1] = AdvancePath(path_ring_[0], period_s_);
       path_ring_[2] = AdvancePath(path_ring_[1], period_s_);
-      ghost_ = path_ring_[0].pose;
+      segment_.anchor = path_ring_[0].pose;
     }
     ghost_ = segment_.anchor;
     chapter_turn_rate_ = 0.0;
@@ -455,9 +507,9 @@ bool Planner::KnotPoint(std::int64_t k, Pose2* out) const {
       along = std::min(along, segment_.trapezoid.distance());  // the last knot is the target
       break;
     case SegmentKind::kPath: {
-      if (along > path_.length_m() + 1e-12) return false;
+      if (along > plan_->spline().length_m() + 1e-12) return false;
       int hint = path_hint_;
-      *out = path_.Evaluate(along, &hint).pose;
+      *out = plan_->spline().Evaluate(along, &hint).pose;
       return true;
     }
     case SegmentKind::kChapterPoints:
@@ -563,9 +615,9 @@ Planner::PathEntry Planner::AdvancePath(const PathEntry& from, double dtau) {
   // The ghost's progress along the path in one tick: accelerate at A_r under
   // the speed limit v_lim(s) (MATH.md §9); on the final ramp switch to a
   // closed-form stop so that it ends at the path's end with v = 0 exactly.
-  const double length = path_.length_m();
+  const double length = plan_->spline().length_m();
   PathEntry to = from;
-  if (!path_braking_ && from.s >= path_profile_.final_brake_start_m()) {
+  if (!path_braking_ && from.s >= plan_->profile().final_brake_start_m()) {
     path_braking_ = true;
     path_brake_ =
         TrapezoidProfile(length - from.s, from.v, std::max(from.v, 1e-6), ramps_.accel_mps2);
@@ -581,10 +633,10 @@ Planner::PathEntry Planner::AdvancePath(const PathEntry& from, double dtau) {
     const double a = ramps_.accel_mps2;
     const double s_pred = from.s + from.v * dtau + 0.5 * a * dtau * dtau;
     to.v = std::min(from.v + a * dtau,
-                    path_profile_.SpeedAt(std::min(s_pred, length), &profile_hint_));
+                    plan_->profile().SpeedAt(std::min(s_pred, length), &profile_hint_));
     to.s = std::min(length, from.s + 0.5 * (from.v + to.v) * dtau);
   }
-  const PathSpline::Sample sample = path_.Evaluate(to.s, &path_hint_);
+  const PathSpline::Sample sample = plan_->spline().Evaluate(to.s, &path_hint_);
   to.pose = sample.pose;
   return to;
 }
@@ -677,7 +729,7 @@ const Reference& Planner::Step(double t_s, const Pose2& estimate) {
       path_ring_[0] = e1;
       path_ring_[1] = e2;
       path_ring_[2] = AdvancePath(e2, d);
-      if (e0.s >= path_.length_m() && e1.s >= path_.length_m()) segment_done_ = true;
+      if (e0.s >= plan_->spline().length_m() && e1.s >= plan_->spline().length_m()) segment_done_ = true;
       break;
     }
   }

@@ -14,6 +14,7 @@
 
 #include "core/commands.h"
 #include "core/params.h"
+#include "core/path_plan.h"
 #include "core/path_profile.h"
 #include "core/profile.h"
 #include "core/spline.h"
@@ -90,8 +91,15 @@ class Planner {
 
   /// Starts a command. The anchor is `estimate` (MATH.md §3). The command
   /// must have passed ValidateCommand; returns false (and keeps the current
-  /// command) if it does not fit the preallocated buffers.
-  bool Accept(const Command& command, const Pose2& estimate, double t_s);
+  /// command) if it does not fit the preallocated buffers, with `why` (may be
+  /// null) saying so. A follow_path swaps in its prepared plan
+  /// (Command::plan, core/path_plan.h) in O(1) and holds it until the next
+  /// command, then Release()s it; one without a plan is prepared here, in
+  /// O(points), into the planner's own plan — for callers without a
+  /// producer thread (tests, tools). If that fails while the own plan is
+  /// being driven, the robot holds where the ghost is.
+  bool Accept(const Command& command, const Pose2& estimate, double t_s,
+              Message* why = nullptr);
 
   /// Halts: the law is bypassed, (v_c, ω_c) = 0, the ghost is frozen at the
   /// estimate. `reason` is what halt_reason() reports.
@@ -118,7 +126,6 @@ class Planner {
   void Retry(int index, const Pose2& estimate, double t_s);
 
   MotionMode mode() const { return mode_; }
-  bool aborted() const { return halt_reason_ == HaltReason::kAborted; }
   /// Why the robot is halted (kNone unless mode() is kHalted).
   HaltReason halt_reason() const { return halt_reason_; }
   const TargetStatus& target() const { return target_; }
@@ -130,8 +137,10 @@ class Planner {
   }
   /// Incremented whenever virtual_points() changes.
   std::uint64_t virtual_points_version() const { return points_version_; }
-  /// Path of the active follow_path (valid while mode() == kPath or after it).
-  const PathSpline& path() const { return path_; }
+  /// Path of the active follow_path (valid while mode() == kPath).
+  const PathSpline& path() const { return plan_ != nullptr ? plan_->spline() : own_plan_.spline(); }
+  /// The active follow_path's plan (null before the first).
+  const PathPlan* path_plan() const { return plan_; }
 
  private:
   enum class SegmentKind : std::uint8_t {
@@ -153,13 +162,14 @@ class Planner {
     RampProfile v_ramp, w_ramp;  // velocity segments
     double speed = 0.0;          // chapter points: v_r
     bool to_rest = false;        // velocity segment: a ramp to rest, which ends
-    double v0 = 0.0;             // line: speed at its start
+    double v0 = 0.0;             // line: speed at its start; turn: rate at its start
     bool aim = false;            // turn / line towards (goal_x, goal_y), rebuilt when it starts
     double goal_x = 0.0, goal_y = 0.0;
   };
   static Segment Aimed(Segment s, double x_m, double y_m);
 
   void Clear();
+  void ReleasePlan();  // gives a prepared plan back to its pool
   void StartLeg(int index, const Pose2& from, double t_s);  // set_point / trajectory leg
   void StartPath(const Pose2& estimate, double t_s);
   void StartVelocity(const Pose2& estimate, double t_s);
@@ -179,7 +189,8 @@ class Planner {
   void RefreshVirtualPoints(bool shift_by_one);
   bool KnotPoint(std::int64_t k, Pose2* out) const;  // virtual point k of the segment
   double SegmentDuration(const Segment& s) const;
-  Segment MakeTurn(const Pose2& at, double goal_h) const;
+  Segment MakeTurn(const Pose2& at, double goal_h, double w0 = 0.0) const;  // from rate w0 ≥ 0
+  bool IsRenewal(const Command& cmd) const;  // a velocity command that changes ~nothing
   Segment MakeLine(const Pose2& from, double direction, double distance, double v0) const;
   Segment MakeStop() const;  // to rest from the ghost's present (v_r, ω_r)
   Segment MakeChapterPoints(double direction, double speed) const;
@@ -217,9 +228,9 @@ class Planner {
   double chapter_turn_rate_ = 0.0;  // ω_r of the chapter's turn phase
 
   // follow_path.
-  PathSpline path_;
-  PathSpeedProfile path_profile_;
-  std::unique_ptr<Waypoint[]> path_points_;
+  PathPlan own_plan_;               // for a follow_path that arrives unprepared
+  const PathPlan* plan_ = nullptr;  // the plan being driven
+  PathPlan* held_ = nullptr;        // the same, when it came from a pool
   int path_hint_ = 0, profile_hint_ = 0;
   std::array<PathEntry, 3> path_ring_{};  // the ghost at ticks k, k+1, k+2
   bool path_braking_ = false;

@@ -18,7 +18,9 @@ class ReplayPort final : public NodePort {
   /// at `speed` (0: paused), and stops at the last (or loops).
   ReplayPort(const LogTable& log, const Params& params, double speed = 1.0, bool loop = false);
 
-  bool Submit(const Command&, std::span<const Waypoint>, std::int64_t) override { return false; }
+  bool Submit(const Command&, std::span<const Waypoint>, std::int64_t, SubmitNote* = nullptr) override {
+    return false;
+  }
   void Halt(std::int64_t) override {}
   const LiveStatus& ReadStatus() override;
   const TaskStats& Stats(NodeTask) const override { return stats_; }

@@ -5,6 +5,8 @@
 // allocate.
 #pragma once
 
+#include <cstdint>
+
 #include "core/odometry.h"
 #include "core/types.h"
 
@@ -17,6 +19,13 @@ class Drive {
   virtual EncoderReading Read() = 0;
   /// Duty cycles [%], [-100, 100]; held until the next Write.
   virtual void Write(const WheelPair<double>& duty_pct) = 0;
+  /// Before the control task's first Read, off the control task (may block,
+  /// allocate or throw): connect, configure. `t0_ns` (CLOCK_MONOTONIC) is when
+  /// the control task starts.
+  virtual void Activate(std::int64_t /*t0_ns*/) {}
+  /// After the control task's last Write, on every way out of the run: stop
+  /// the motors (a board's STOP), release the hardware.
+  virtual void Deactivate() {}
 };
 
 }  // namespace diffctl

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <optional>
 
+#include "core/path_plan.h"
 #include "core/polyline.h"
 #include "core/pose_error.h"
 #include "runtime/pose_source.h"
@@ -87,12 +88,37 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink, const Lockstep
   const Encoders encoders(params.encoder, params.motor.gear_ratio);
   Camera camera(scenario.vision, scenario.seed);
   SimCameraSource camera_source(&camera);
-  int max_path = 2;
+  // follow_path plans are prepared here, before the cycle that takes them, as
+  // the real-time node's producers do; the cross-track metric is measured
+  // against the fitted path, sampled every kMetricSpacing_m.
+  constexpr double kMetricSpacing_m = 0.002;
+  int max_samples = 2;
+  bool has_paths = false;
   for (const TimedCommand& c : scenario.commands) {
-    max_path = std::max<int>(max_path, static_cast<int>(c.command.points.size()));
+    if (c.command.type != CommandType::kFollowPath) continue;
+    has_paths = true;
+    double chord_m = 0.0;
+    for (std::size_t i = 1; i < c.command.points.size(); ++i) {
+      chord_m += std::hypot(c.command.points[i].x_m - c.command.points[i - 1].x_m,
+                            c.command.points[i].y_m - c.command.points[i - 1].y_m);
+    }
+    // The fitted path is at most a little longer than its chords.
+    max_samples = std::max(max_samples, static_cast<int>(std::ceil(1.5 * chord_m / kMetricSpacing_m)) + 2);
   }
-  PolylineTracker polyline(max_path);
+  PathPlanPool plans(params, has_paths ? params.planner.path_slots : 1);
+  PolylineTracker polyline(max_samples);
+  std::vector<Waypoint> samples(static_cast<std::size_t>(max_samples));
   bool on_polyline = false;
+  auto set_polyline = [&](const PathSpline& path) {
+    const double length = path.length_m();
+    const int n = std::clamp(static_cast<int>(std::ceil(length / kMetricSpacing_m)) + 1, 2, max_samples);
+    int hint = 0;
+    for (int i = 0; i < n; ++i) {
+      const Pose2 q = path.Evaluate(length * i / (n - 1), &hint).pose;
+      samples[static_cast<std::size_t>(i)] = {q.x, q.y, 0.0, false, 0.0};
+    }
+    return polyline.Set({samples.data(), static_cast<std::size_t>(n)});
+  };
 
   DisturbancePlayer disturbances(scenario.events, &camera, dynamic ? &*dynamic_plant : nullptr,
                                  dynamic ? nullptr : &kinematic);
@@ -134,10 +160,20 @@ RunSummary RunLockstep(const Scenario& scenario, CycleSink* sink, const Lockstep
              scenario.commands[next_command].t_s <= t + 1e-12) {
         ++next_command;
       }
-      const std::span<const Command> due(all_commands.data() + first, next_command - first);
-      for (const Command& c : due) {
-        on_polyline = c.type == CommandType::kFollowPath && polyline.Set(c.points);
+      for (std::size_t k = first; k < next_command; ++k) {
+        Command& c = all_commands[k];
+        if (c.type != CommandType::kFollowPath) continue;
+        on_polyline = false;
+        PathPlan* plan = plans.Acquire();
+        if (plan == nullptr) continue;  // every slot driven: the planner prepares it
+        Message why;
+        if (plan->Prepare(scenario.commands[k].command, &why)) {
+          c = plan->command();
+          on_polyline = set_polyline(plan->spline());
+        }
+        c.plan = plan;  // a refused plan carries the reason, which the cycle reports
       }
+      const std::span<const Command> due(all_commands.data() + first, next_command - first);
       fixes.clear();
       PoseFix fix;
       while (fixes.size() < fixes.capacity() && camera_source.Poll(t, &fix)) fixes.push_back(fix);

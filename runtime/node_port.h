@@ -54,24 +54,33 @@ struct LiveStatus {
 };
 
 /// The node's tasks, for their timing statistics.
-enum class NodeTask { kControl, kSupervisor, kPhysics, kVision, kCommand, kTelemetry };
+/// kScript plays a script's commands at their times; kLog writes the log.
+enum class NodeTask { kControl, kSupervisor, kPhysics, kVision, kScript, kLog };
 inline constexpr std::array<NodeTask, 6> kNodeTasks{NodeTask::kControl, NodeTask::kSupervisor,
                                                     NodeTask::kPhysics, NodeTask::kVision,
-                                                    NodeTask::kCommand, NodeTask::kTelemetry};
+                                                    NodeTask::kScript, NodeTask::kLog};
 const char* NodeTaskName(NodeTask task);
+
+/// Why Submit refused a command, or what the sender should know of one it queued.
+struct SubmitNote {
+  Message error;    // Submit returned false
+  Message warning;  // queued, but e.g. the path's curvature caps its speed far below v
+};
 
 class NodePort {
  public:
-  /// Points a queued command may carry (a 4096-byte protocol line holds fewer).
+  /// Points a queued set_trajectory may carry (follow_path: planner.max_path_points).
   static constexpr int kMaxPoints = 1024;
 
   virtual ~NodePort() = default;
   /// Queues a validated motion command (not halt: see Halt) with its points,
-  /// which are copied; `arrival_ns` (CLOCK_MONOTONIC) is when its bytes
-  /// arrived, for the command latency. false: the mailbox is full (or too
-  /// many points); nothing was queued.
+  /// which are copied; a follow_path is fitted and profiled here, on the
+  /// caller's thread (core/path_plan.h), so that the control task only swaps
+  /// it in. `arrival_ns` (CLOCK_MONOTONIC) is when its bytes arrived, for the
+  /// command latency. false: the mailbox or the path slots are full, or the
+  /// path is refused; nothing was queued, and `note` (may be null) says why.
   virtual bool Submit(const Command& command, std::span<const Waypoint> points,
-                      std::int64_t arrival_ns) = 0;
+                      std::int64_t arrival_ns, SubmitNote* note = nullptr) = 0;
   /// halt: honoured at the start of the next cycle; every command queued
   /// before it is discarded, those after it are applied after it.
   virtual void Halt(std::int64_t arrival_ns) = 0;

@@ -28,13 +28,16 @@ struct LogRow {
 
 // A server's command with its place in the server's sequence.
 struct PortCommand {
-  Command command;  // points: a view into the slot seq % kPortSlots
+  Command command;  // points: a view into the slot seq % kPortSlots, or into its plan
   std::int64_t seq = 0;
   std::int64_t arrival_ns = 0;
 };
 
 // Everything the tasks share, allocated once before they start.
 struct Shared {
+  explicit Shared(const Params& params, bool script_has_paths)
+      : port_plans(params, params.planner.path_slots),
+        script_plans(params, script_has_paths ? params.planner.path_slots : 1) {}
   SpscRing<Command, 64> commands;             // script → control
   SpscRing<SupervisorDecision, 16> decisions; // supervisor → control
   TripleBuffer<SupervisorInput> snapshot;     // control → supervisor
@@ -53,25 +56,72 @@ struct Shared {
   TripleBuffer<LiveStatus> live;               // control → server
   Histogram command_latency{0, 10'000, 20'000};
   std::array<const TaskStats*, kNodeTasks.size()> stats{};
+  // follow_path plans, fitted and profiled by their producer (the server's
+  // thread, the script task), swapped in by the control task.
+  PathPlanPool port_plans;
+  PathPlanPool script_plans;
 };
+
+// A follow_path made ready on the producer's side (core/path_plan.h); false
+// with `note` saying why when no slot is free or the path is refused.
+bool PreparePath(PathPlanPool* pool, const Command& command, PathPlan** out, SubmitNote* note) {
+  PathPlan* plan = pool->Acquire();
+  if (plan == nullptr) {
+    if (note != nullptr) {
+      note->error.Set("busy: %d follow_path plans are queued or running (planner.path_slots); "
+                      "send it again",
+                      pool->size());
+    }
+    return false;
+  }
+  Message why;
+  if (!plan->Prepare(command, &why)) {
+    plan->Release();
+    if (note != nullptr) note->error = why;
+    return false;
+  }
+  if (note != nullptr) note->warning = plan->warning();
+  *out = plan;
+  return true;
+}
 
 class Port final : public NodePort {
  public:
   Port(Shared* shared, const Scenario* scenario) : shared_(shared), scenario_(scenario) {}
   std::span<const TimedCommand> ScriptCommands() const override { return scenario_->commands; }
   const Params& params() const override { return scenario_->params; }
-  bool Submit(const Command& command, std::span<const Waypoint> points,
-              std::int64_t arrival_ns) override {
-    if (points.size() > static_cast<std::size_t>(kMaxPoints)) return false;
+  bool Submit(const Command& command, std::span<const Waypoint> points, std::int64_t arrival_ns,
+              SubmitNote* note) override {
+    const bool path = command.type == CommandType::kFollowPath;
+    if (!path && points.size() > static_cast<std::size_t>(kMaxPoints)) {
+      if (note != nullptr) note->error.Set("%zu points; at most %d a command", points.size(), kMaxPoints);
+      return false;
+    }
     if (pushed_ - shared_->port_released.load(std::memory_order_acquire) >=
         static_cast<std::int64_t>(kPortSlots)) {
+      if (note != nullptr) note->error.Set("busy: the control task's command mailbox is full; send it again");
       return false;  // every slot is still in use
     }
-    auto& slot = shared_->port_points[static_cast<std::size_t>(pushed_) % kPortSlots];
-    std::copy(points.begin(), points.end(), slot.begin());
     PortCommand pc{command, pushed_, arrival_ns};
-    pc.command.points = {slot.data(), points.size()};
-    if (!shared_->port_commands.TryPush(pc)) return false;
+    if (path) {
+      // Fitted and profiled here, on the server's thread: the control task
+      // only swaps the plan in.
+      Command with_points = command;
+      with_points.points = points;
+      PathPlan* plan = nullptr;
+      if (!PreparePath(&shared_->port_plans, with_points, &plan, note)) return false;
+      pc.command = plan->command();
+      pc.command.plan = plan;
+    } else {
+      auto& slot = shared_->port_points[static_cast<std::size_t>(pushed_) % kPortSlots];
+      std::copy(points.begin(), points.end(), slot.begin());
+      pc.command.points = {slot.data(), points.size()};
+    }
+    if (!shared_->port_commands.TryPush(pc)) {
+      if (pc.command.plan != nullptr) pc.command.plan->Release();
+      if (note != nullptr) note->error.Set("busy: the control task's command mailbox is full; send it again");
+      return false;
+    }
     ++pushed_;
     return true;
   }
@@ -91,6 +141,203 @@ class Port final : public NodePort {
   std::int64_t pushed_ = 0;  // the server thread's
 };
 
+// The control task's body (docs/architecture.md): each period it reads the
+// drive and the pose source, takes the halt, the script's and the server's
+// commands and the supervisor's decision, steps the control cycle, writes
+// the duties, and publishes what it did to the supervisor, the log, the main
+// thread and the server. Fixed buffers only: it never allocates, locks or blocks.
+class ControlTask {
+ public:
+  ControlTask(const Scenario& scenario, const NodeParts& parts, Shared* shared, Clock* clock,
+              std::int64_t t0_ns, const NodeHooks* hooks)
+      : parts_(parts),
+        shared_(shared),
+        clock_(clock),
+        t0_ns_(t0_ns),
+        hooks_(hooks),
+        cycle_(scenario.params, GainContextOf(scenario)) {
+    cycle_.Start(scenario.plant.initial_pose, parts_.drive.Read());
+  }
+
+  void Run() {
+    const double t = SinceStart(clock_->NowNs());
+    CycleInput in;
+    in.t_s = t;
+    in.encoders = parts_.drive.Read();
+    std::size_t nf = 0;
+    while (nf < fixes_.size() && parts_.poses.Poll(t, &fixes_[nf])) ++nf;
+    in.fixes = {fixes_.data(), nf};
+    const std::int64_t halt_seq = TakeCommands();
+    const bool port_halt = halt_seq >= 0;
+    in.commands = {commands_.data(), num_commands_};
+    bool have_decision = false;
+    while (shared_->decisions.TryPop(&decision_)) have_decision = true;
+    in.supervisor = have_decision ? &decision_ : nullptr;
+    const bool overrun_halt = shared_->halt_requested.exchange(false, std::memory_order_acq_rel);
+    in.halt = port_halt || overrun_halt;
+    in.halt_reason = overrun_halt ? HaltReason::kOverruns : HaltReason::kCommand;
+
+    const CycleRecord& r = cycle_.Step(in);
+    parts_.drive.Write(r.duty_pct);
+    // The planner has copied the points: the slots are free again.
+    shared_->port_released.store(port_consumed_, std::memory_order_release);
+    RecordLatency(port_halt);
+    ++cycles_;
+    Publish(r, t);
+    if (hooks_ != nullptr && hooks_->after_cycle) hooks_->after_cycle(cycles_);
+  }
+
+  const ControlCycle& cycle() const { return cycle_; }
+  std::int64_t cycles() const { return cycles_; }
+  std::int64_t from_port() const { return from_port_; }
+  std::int64_t discarded() const { return discarded_; }
+  double SinceStart(std::int64_t now_ns) const { return static_cast<double>(now_ns - t0_ns_) * 1e-9; }
+
+ private:
+  // The server's halt first: every command it queued before the halt is
+  // dropped (its plan released), those after it are applied after it. Then
+  // up to kMaxCommandsPerCycle commands, the script's first. Returns the
+  // halt's sequence number, −1 without one.
+  std::int64_t TakeCommands() {
+    const std::int64_t halt_seq = shared_->halt_seq.exchange(-1, std::memory_order_acq_rel);
+    if (halt_seq >= 0) discard_below_ = std::max(discard_below_, halt_seq);
+    std::size_t nc = 0;
+    while (nc < commands_.size() && shared_->commands.TryPop(&commands_[nc])) {
+      arrivals_[nc++] = 0;
+      ++last_script_;  // the script's commands arrive in order
+      last_from_port_ = false;
+    }
+    PortCommand pc;
+    while (nc < commands_.size() && shared_->port_commands.TryPop(&pc)) {
+      ++port_consumed_;
+      if (pc.seq < discard_below_) {
+        if (pc.command.plan != nullptr) pc.command.plan->Release();
+        ++discarded_;
+        continue;
+      }
+      ++from_port_;
+      last_port_ = pc.seq;
+      last_from_port_ = true;
+      arrivals_[nc] = pc.arrival_ns;
+      commands_[nc++] = pc.command;
+    }
+    num_commands_ = nc;
+    return halt_seq;
+  }
+
+  // From each command's arrival to the duty written.
+  void RecordLatency(bool port_halt) {
+    const std::int64_t written_ns = clock_->NowNs();
+    for (std::size_t k = 0; k < num_commands_; ++k) {
+      if (arrivals_[k] > 0) shared_->command_latency.Add(written_ns - arrivals_[k]);
+    }
+    if (port_halt) {
+      shared_->command_latency.Add(written_ns -
+                                   shared_->halt_arrival_ns.load(std::memory_order_relaxed));
+    }
+  }
+
+  // The supervisor's snapshot, the log row, the main thread's status and the server's.
+  void Publish(const CycleRecord& r, double t) {
+    shared_->snapshot.Write(cycle_.supervisor_input());
+    Pose2 truth{NAN, NAN, NAN};
+    const bool has_truth = parts_.sim != nullptr;
+    if (has_truth) truth = parts_.sim->Latest().pose;
+    if (!shared_->log.TryPush({r, truth})) {
+      shared_->log_dropped.fetch_add(1, std::memory_order_relaxed);
+    }
+    NodeStatus& st = shared_->status.back();
+    st.t_s = t;
+    st.estimate = r.estimate;
+    st.truth = truth;
+    st.mode = r.mode;
+    st.theta = r.theta;
+    st.cycles = cycles_;
+    st.halt_reason = r.halt_reason;
+    shared_->status.Publish();
+    LiveStatus& live = shared_->live.back();
+    live.t_s = t;
+    live.estimate = r.estimate;
+    live.covariance = r.covariance;
+    live.truth = truth;
+    live.has_truth = has_truth;
+    live.mode = r.mode;
+    live.halt_reason = r.halt_reason;
+    live.target = cycle_.planner().target();
+    live.ref = r.reference.pose;
+    live.error = r.error;
+    live.vision = r.fixes_fused > 0;
+    const std::span<const Pose2> vp = cycle_.planner().virtual_points();
+    live.num_virtual_points = static_cast<int>(std::min(vp.size(), live.virtual_points.size()));
+    std::copy_n(vp.begin(), live.num_virtual_points, live.virtual_points.begin());
+    live.virtual_points_version = cycle_.planner().virtual_points_version();
+    live.command_id = cycle_.planner().target().command_id;
+    live.last_script_command = last_script_;
+    live.last_port_command = last_port_;
+    live.last_from_port = last_from_port_;
+    live.reference = r.reference.twist;
+    live.desired = r.desired;
+    live.measured = r.measured;
+    live.duty_pct = r.duty_pct;
+    live.theta = r.theta;
+    live.cycles = cycles_;
+    live.commands_accepted = cycle_.counters().commands_accepted;
+    live.commands_rejected = cycle_.counters().commands_rejected;
+    live.commands_discarded = discarded_;
+    live.watchdog_stops = cycle_.counters().watchdog_stops;
+    live.last_rejection = cycle_.last_rejection();
+    live.published_ns = clock_->NowNs();
+    shared_->live.Publish();
+  }
+
+  NodeParts parts_;
+  Shared* shared_;
+  Clock* clock_;
+  std::int64_t t0_ns_;
+  const NodeHooks* hooks_;
+  ControlCycle cycle_;
+  std::array<PoseFix, kMaxFixesPerCycle> fixes_{};
+  std::array<Command, kMaxCommandsPerCycle> commands_{};
+  std::array<std::int64_t, kMaxCommandsPerCycle> arrivals_{};  // 0: a script's command
+  std::size_t num_commands_ = 0;
+  SupervisorDecision decision_;
+  std::int64_t cycles_ = 0;
+  std::int64_t port_consumed_ = 0, discard_below_ = 0, from_port_ = 0, discarded_ = 0;
+  std::int64_t last_script_ = -1, last_port_ = -1;
+  bool last_from_port_ = false;
+};
+
+// The script task: the scenario's commands at their times; a follow_path is
+// made ready here before it is queued.
+class ScriptTask {
+ public:
+  ScriptTask(const Scenario& scenario, Shared* shared) : scenario_(scenario), shared_(shared) {}
+  void Run(double t) {
+    while (next_ < scenario_.commands.size() && scenario_.commands[next_].t_s <= t) {
+      Command c = scenario_.commands[next_].command;
+      if (c.type == CommandType::kFollowPath) {
+        PathPlan* plan = shared_->script_plans.Acquire();
+        if (plan == nullptr) break;  // every slot is queued or driven: next time
+        // A path it refuses carries the reason, which the control cycle reports.
+        Message why;
+        if (plan->Prepare(c, &why)) c = plan->command();
+        c.plan = plan;
+      }
+      if (!shared_->commands.TryPush(c)) {
+        if (c.plan != nullptr) c.plan->Release();
+        break;  // next time
+      }
+      ++next_;
+      shared_->commands_sent.fetch_add(1, std::memory_order_relaxed);
+    }
+  }
+
+ private:
+  const Scenario& scenario_;
+  Shared* shared_;
+  std::size_t next_ = 0;
+};
+
 }  // namespace
 
 const char* NodeTaskName(NodeTask task) {
@@ -103,211 +350,101 @@ const char* NodeTaskName(NodeTask task) {
       return "physics";
     case NodeTask::kVision:
       return "vision";
-    case NodeTask::kCommand:
-      return "command";
-    case NodeTask::kTelemetry:
-      return "telemetry";
+    case NodeTask::kScript:
+      return "script";
+    case NodeTask::kLog:
+      return "log";
   }
   return "?";
 }
 
-NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSink* log,
-                            const std::atomic<bool>& stop,
+namespace {
+
+// What each task asks for (runtime.priorities, periods), and the notes of
+// what it gets here (once each).
+struct TaskSetup {
+  TaskSetup(const Scenario& scenario, NodeSummary* summary) : summary_(summary) {
+    const Params& p = scenario.params;
+    auto request = [&](const char* name, double period_s, int priority) {
+      TaskRequest r;
+      r.name = name;
+      r.period_s = period_s;
+      r.priority = priority;
+      r.policy = p.runtime.policy;
+      return r;
+    };
+    const auto& prio = p.runtime.priorities;  // control, supervisor, vision, script, log
+    control = request("control", p.controller.period_s, prio[0]);
+    control.cpu = p.runtime.cpu_affinity;
+    control.halt_after_overruns =
+        p.runtime.overrun_policy == OverrunPolicy::kHalt ? p.runtime.overrun_halt_after : 0;
+    // The simulated world runs above the controller: the robot's physics are on time.
+    physics = request("physics", 1.0 / p.runtime.physics_rate_hz, std::min(prio[0] + 5, 99));
+    supervisor = request("supervisor", p.supervisor.period_s, prio[1]);
+    vision = request("vision", 1.0 / std::max(100.0, 2.0 * scenario.vision.rate_hz), prio[2]);
+    script = request("script", 0.02, prio[3]);
+    log = request("log", 0.05, prio[4]);
+  }
+  TaskPlan Plan(const TaskRequest& r) {
+    TaskPlan pl = PlanTask(r, summary_->capability);
+    if (!pl.message.empty()) {
+      // One line for all tasks when none may use SCHED_FIFO.
+      Note(summary_->capability.fifo ? pl.message
+                                     : "SCHED_FIFO is not permitted: the tasks run with SCHED_OTHER, "
+                                       "their timing is not guaranteed; " + RealtimeFixHint());
+    }
+    return pl;
+  }
+  void Note(const std::string& m) {
+    auto& ms = summary_->messages;
+    if (!m.empty() && std::find(ms.begin(), ms.end(), m) == ms.end()) ms.push_back(m);
+  }
+  TaskRequest control, physics, supervisor, vision, script, log;
+
+ private:
+  NodeSummary* summary_;
+};
+
+bool HasPaths(const Scenario& scenario) {
+  return std::any_of(scenario.commands.begin(), scenario.commands.end(), [](const TimedCommand& c) {
+    return c.command.type == CommandType::kFollowPath;
+  });
+}
+
+}  // namespace
+
+NodeSummary RunRealtimeNode(const Scenario& scenario, const NodeParts& parts, double duration_s,
+                            CycleSink* log, const std::atomic<bool>& stop,
                             const std::function<void(const NodeStatus&)>& status,
                             const NodeHooks* hooks) {
   const Params& p = scenario.params;
   NodeSummary summary;
   summary.capability = ProbeRealtime();
-  auto note = [&](const std::string& m) {
-    if (!m.empty() && std::find(summary.messages.begin(), summary.messages.end(), m) ==
-                          summary.messages.end()) {
-      summary.messages.push_back(m);
-    }
-  };
-  if (p.runtime.lock_memory) note(LockMemory());
-  if (scenario.plant.model == PlantModel::kKinematic) {
-    note("plant.model: kinematic is simulated in lockstep only (diffctl sim): the real-time "
-         "robot is the dynamic plant, driven by the duties");
+  TaskSetup tasks(scenario, &summary);
+  if (p.runtime.lock_memory) tasks.Note(LockMemory());
+  if (parts.sim != nullptr && scenario.plant.model == PlantModel::kKinematic) {
+    tasks.Note("plant.model: kinematic is simulated in lockstep only (diffctl sim): the real-time "
+               "robot is the dynamic plant, driven by the duties");
   }
 
-  // The tasks: what each asks for, and what it gets here.
-  auto request = [&](const char* name, double period_s, int priority) {
-    TaskRequest r;
-    r.name = name;
-    r.period_s = period_s;
-    r.priority = priority;
-    r.policy = p.runtime.policy;
-    return r;
-  };
-  const auto& prio = p.runtime.priorities;  // control, supervisor, vision, command, telemetry
-  TaskRequest control_req = request("control", p.controller.period_s, prio[0]);
-  control_req.cpu = p.runtime.cpu_affinity;
-  control_req.halt_after_overruns =
-      p.runtime.overrun_policy == OverrunPolicy::kHalt ? p.runtime.overrun_halt_after : 0;
-  // The simulated world runs above the controller: the robot's physics are on time.
-  const TaskRequest physics_req =
-      request("physics", 1.0 / p.runtime.physics_rate_hz, std::min(prio[0] + 5, 99));
-  const TaskRequest supervisor_req = request("supervisor", p.supervisor.period_s, prio[1]);
-  const TaskRequest vision_req =
-      request("vision", 1.0 / std::max(100.0, 2.0 * scenario.vision.rate_hz), prio[2]);
-  const TaskRequest script_req = request("command", 0.02, prio[3]);
-  const TaskRequest log_req = request("telemetry", 0.05, prio[4]);
-  auto plan = [&](const TaskRequest& r) {
-    TaskPlan pl = PlanTask(r, summary.capability);
-    if (!pl.message.empty()) {
-      // One line for all tasks when none may use SCHED_FIFO.
-      note(summary.capability.fifo ? pl.message
-                                   : "SCHED_FIFO is not permitted: the tasks run with SCHED_OTHER, "
-                                     "their timing is not guaranteed; " + RealtimeFixHint());
-    }
-    return pl;
-  };
-
-  auto shared = std::make_unique<Shared>();
+  auto shared = std::make_unique<Shared>(p, HasPaths(scenario));
   MonotonicClock clock;
-  SimRobot robot(scenario, &clock);
-  ControlCycle cycle(p, GainContextOf(scenario));
-  cycle.Start(scenario.plant.initial_pose, robot.Read());
-  Supervisor supervisor(p.supervisor);
   constexpr std::int64_t kGrid = kNs / 10;  // tasks start on the next 0.1 s after a 0.1 s margin
   const std::int64_t t0 = (clock.NowNs() / kGrid + 2) * kGrid;
-  auto since_start = [&](std::int64_t now_ns) { return static_cast<double>(now_ns - t0) * 1e-9; };
+  parts.drive.Activate(t0);
+  ControlTask control_task(scenario, parts, shared.get(), &clock, t0, hooks);
+  Supervisor supervisor(p.supervisor);
+  ScriptTask script_task(scenario, shared.get());
 
-  // Control: DESIGN.md §1 steps 1–9 on fixed buffers.
-  std::array<PoseFix, kMaxFixesPerCycle> fixes{};
-  std::array<Command, kMaxCommandsPerCycle> commands{};
-  std::array<std::int64_t, kMaxCommandsPerCycle> arrivals{};  // 0: a script's command
-  SupervisorDecision decision;
-  std::int64_t cycles = 0;
-  std::int64_t port_consumed = 0, discard_below = 0, from_port = 0, discarded = 0;
-  std::int64_t last_script = -1, last_port = -1;
-  bool last_from_port = false;
-  auto control_body = [&] {
-    const double t = since_start(clock.NowNs());
-    CycleInput in;
-    in.t_s = t;
-    in.encoders = robot.Read();
-    std::size_t nf = 0;
-    while (nf < fixes.size() && robot.Poll(t, &fixes[nf])) ++nf;
-    // The server's halt first: every command it queued before the halt is
-    // dropped, those after it are applied after it.
-    const std::int64_t halt_seq = shared->halt_seq.exchange(-1, std::memory_order_acq_rel);
-    const bool port_halt = halt_seq >= 0;
-    if (port_halt) discard_below = std::max(discard_below, halt_seq);
-    std::size_t nc = 0;
-    while (nc < commands.size() && shared->commands.TryPop(&commands[nc])) {
-      arrivals[nc++] = 0;
-      ++last_script;  // the script's commands arrive in order
-      last_from_port = false;
-    }
-    PortCommand pc;
-    while (nc < commands.size() && shared->port_commands.TryPop(&pc)) {
-      ++port_consumed;
-      if (pc.seq < discard_below) {
-        ++discarded;
-        continue;
-      }
-      ++from_port;
-      last_port = pc.seq;
-      last_from_port = true;
-      arrivals[nc] = pc.arrival_ns;
-      commands[nc++] = pc.command;
-    }
-    bool have_decision = false;
-    while (shared->decisions.TryPop(&decision)) have_decision = true;
-    in.fixes = {fixes.data(), nf};
-    in.commands = {commands.data(), nc};
-    in.supervisor = have_decision ? &decision : nullptr;
-    const bool overrun_halt = shared->halt_requested.exchange(false, std::memory_order_acq_rel);
-    in.halt = port_halt || overrun_halt;
-    in.halt_reason = overrun_halt ? HaltReason::kOverruns : HaltReason::kCommand;
-    const CycleRecord& r = cycle.Step(in);
-    robot.Write(r.duty_pct);
-    // The planner has copied the points: the slots are free again.
-    shared->port_released.store(port_consumed, std::memory_order_release);
-    const std::int64_t written_ns = clock.NowNs();
-    for (std::size_t k = 0; k < nc; ++k) {
-      if (arrivals[k] > 0) shared->command_latency.Add(written_ns - arrivals[k]);
-    }
-    if (port_halt) {
-      shared->command_latency.Add(written_ns -
-                                  shared->halt_arrival_ns.load(std::memory_order_relaxed));
-    }
-    shared->snapshot.Write(cycle.supervisor_input());
-    const PlantSnapshot& world = robot.Latest();
-    if (!shared->log.TryPush({r, world.pose})) {
-      shared->log_dropped.fetch_add(1, std::memory_order_relaxed);
-    }
-    ++cycles;
-    NodeStatus& st = shared->status.back();
-    st.t_s = t;
-    st.estimate = r.estimate;
-    st.truth = world.pose;
-    st.mode = r.mode;
-    st.theta = r.theta;
-    st.cycles = cycles;
-    st.halt_reason = r.halt_reason;
-    shared->status.Publish();
-    LiveStatus& live = shared->live.back();
-    live.t_s = t;
-    live.estimate = r.estimate;
-    live.covariance = r.covariance;
-    live.truth = world.pose;
-    live.has_truth = true;
-    live.mode = r.mode;
-    live.halt_reason = r.halt_reason;
-    live.target = cycle.planner().target();
-    live.ref = r.reference.pose;
-    live.error = r.error;
-    live.vision = r.fixes_fused > 0;
-    {
-      const std::span<const Pose2> vp = cycle.planner().virtual_points();
-      live.num_virtual_points = static_cast<int>(std::min(vp.size(), live.virtual_points.size()));
-      std::copy_n(vp.begin(), live.num_virtual_points, live.virtual_points.begin());
-      live.virtual_points_version = cycle.planner().virtual_points_version();
-    }
-    live.command_id = cycle.planner().target().command_id;
-    live.last_script_command = last_script;
-    live.last_port_command = last_port;
-    live.last_from_port = last_from_port;
-    live.reference = r.reference.twist;
-    live.desired = r.desired;
-    live.measured = r.measured;
-    live.duty_pct = r.duty_pct;
-    live.theta = r.theta;
-    live.cycles = cycles;
-    live.commands_accepted = cycle.counters().commands_accepted;
-    live.commands_rejected = cycle.counters().commands_rejected;
-    live.commands_discarded = discarded;
-    live.watchdog_stops = cycle.counters().watchdog_stops;
-    live.last_rejection = cycle.last_rejection();
-    live.published_ns = clock.NowNs();
-    shared->live.Publish();
-    if (hooks != nullptr && hooks->after_cycle) hooks->after_cycle(cycles);
-  };
   auto on_overruns = [&] {
     shared->halted_by_overruns.store(true, std::memory_order_relaxed);
     shared->halt_requested.store(true, std::memory_order_release);
   };
-
   // Supervisor: arrival, retries and aborts, every supervisor.period.
   auto supervisor_body = [&] {
-    const SupervisorInput& in = shared->snapshot.Read();
-    const SupervisorDecision d = supervisor.Step(in);
+    const SupervisorDecision d = supervisor.Step(shared->snapshot.Read());
     if (d.arrived || d.abort || d.retry) shared->decisions.TryPush(d);
   };
-
-  // Script: the scenario's commands at their times.
-  std::size_t next_command = 0;
-  auto script_body = [&] {
-    const double t = since_start(clock.NowNs());
-    while (next_command < scenario.commands.size() && scenario.commands[next_command].t_s <= t) {
-      if (!shared->commands.TryPush(scenario.commands[next_command].command)) break;  // next time
-      ++next_command;
-      shared->commands_sent.fetch_add(1, std::memory_order_relaxed);
-    }
-  };
-
   // Log: whatever the control task left, written at the lowest priority.
   std::int64_t log_rows = 0;
   auto log_body = [&] {
@@ -318,18 +455,28 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
     }
   };
 
-  robot.Start(physics_req, plan(physics_req), vision_req, plan(vision_req), t0);
-  const TaskPlan control_plan = plan(control_req);
-  PeriodicTask control(control_req, control_plan, &clock, control_body, on_overruns);
-  PeriodicTask supervisor_task(supervisor_req, plan(supervisor_req), &clock, supervisor_body);
-  PeriodicTask script(script_req, plan(script_req), &clock, script_body);
-  PeriodicTask log_task(log_req, plan(log_req), &clock, log_body);
+  if (parts.sim != nullptr) {
+    parts.sim->Start(tasks.physics, tasks.Plan(tasks.physics), tasks.vision,
+                     tasks.Plan(tasks.vision), t0);
+  }
+  PeriodicTask control(tasks.control, tasks.Plan(tasks.control), &clock,
+                       [&] { control_task.Run(); }, on_overruns);
+  PeriodicTask supervisor_task(tasks.supervisor, tasks.Plan(tasks.supervisor), &clock,
+                               supervisor_body);
+  PeriodicTask script(tasks.script, tasks.Plan(tasks.script), &clock,
+                      [&] { script_task.Run(control_task.SinceStart(clock.NowNs())); });
+  PeriodicTask log_task(tasks.log, tasks.Plan(tasks.log), &clock, log_body);
   control.Start(t0);
   supervisor_task.Start(t0);
   script.Start(t0);
   log_task.Start(t0);
-  shared->stats = {&control.stats(),      &supervisor_task.stats(), &robot.physics_stats(),
-                   &robot.vision_stats(), &script.stats(),          &log_task.stats()};
+  static const TaskStats kNotRun{};
+  shared->stats = {&control.stats(),
+                   &supervisor_task.stats(),
+                   parts.sim != nullptr ? &parts.sim->physics_stats() : &kNotRun,
+                   parts.sim != nullptr ? &parts.sim->vision_stats() : &kNotRun,
+                   &script.stats(),
+                   &log_task.stats()};
   Port port(shared.get(), &scenario);
   if (hooks != nullptr && hooks->on_started) hooks->on_started(port);
 
@@ -339,7 +486,7 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
   for (;;) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const std::int64_t now = clock.NowNs();
-    if (stop.load() || (duration_s > 0.0 && since_start(now) >= duration_s)) break;
+    if (stop.load() || (duration_s > 0.0 && control_task.SinceStart(now) >= duration_s)) break;
     if (status && now >= next_status) {
       NodeStatus st = shared->status.Read();
       st.overruns = control.stats().overruns;
@@ -350,36 +497,51 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
   if (hooks != nullptr && hooks->on_stopping) hooks->on_stopping();
   script.Stop();
   control.Stop();
+  parts.drive.Deactivate();
   supervisor_task.Stop();
-  robot.Stop();
+  if (parts.sim != nullptr) parts.sim->Stop();
   log_task.Stop();
   log_body();  // what is left in the ring, now that the control task is stopped
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
-  summary.cycles = cycles;
+  const ControlCycle& cycle = control_task.cycle();
+  summary.cycles = control_task.cycles();
   summary.log_rows = log_rows;
   summary.log_dropped = shared->log_dropped.load();
   summary.commands_sent = shared->commands_sent.load();
   summary.commands_accepted = cycle.counters().commands_accepted;
   summary.commands_rejected = cycle.counters().commands_rejected;
-  summary.frames_lost = robot.frames_lost();
-  summary.commands_from_port = from_port;
-  summary.commands_discarded = discarded;
+  summary.commands_from_port = control_task.from_port();
+  summary.commands_discarded = control_task.discarded();
   summary.watchdog_stops = cycle.counters().watchdog_stops;
   summary.command_latency = shared->command_latency;
-  summary.events_applied = static_cast<std::int64_t>(robot.events_applied());
   summary.halted_by_overruns = shared->halted_by_overruns.load();
   summary.control = control.stats();
   summary.supervisor = supervisor_task.stats();
-  summary.physics = robot.physics_stats();
-  summary.vision = robot.vision_stats();
   summary.script = script.stats();
   summary.log = log_task.stats();
   summary.realtime = control.realtime();
   summary.final_mode = std::string(MotionModeName(cycle.planner().mode()));
   summary.final_estimate = cycle.record().estimate;
-  summary.final_truth = robot.Latest().pose;
+  summary.final_truth = {NAN, NAN, NAN};
+  if (parts.sim != nullptr) {
+    summary.frames_lost = parts.sim->frames_lost();
+    summary.events_applied = static_cast<std::int64_t>(parts.sim->events_applied());
+    summary.physics = parts.sim->physics_stats();
+    summary.vision = parts.sim->vision_stats();
+    summary.final_truth = parts.sim->Latest().pose;
+  }
   return summary;
+}
+
+NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSink* log,
+                            const std::atomic<bool>& stop,
+                            const std::function<void(const NodeStatus&)>& status,
+                            const NodeHooks* hooks) {
+  MonotonicClock clock;
+  SimRobot robot(scenario, &clock);
+  return RunRealtimeNode(scenario, NodeParts{robot, robot, &robot}, duration_s, log, stop, status,
+                         hooks);
 }
 
 }  // namespace diffctl

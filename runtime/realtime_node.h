@@ -20,7 +20,10 @@
 #include "core/control_cycle.h"
 #include "runtime/lockstep.h"
 #include "runtime/node_port.h"
+#include "runtime/drive.h"
 #include "runtime/periodic_task.h"
+#include "runtime/pose_source.h"
+#include "runtime/sim_robot.h"
 #include "runtime/timing_stats.h"
 
 namespace diffctl {
@@ -67,12 +70,31 @@ struct NodeHooks {
   std::function<void(std::int64_t n)> after_cycle;
 };
 
-/// Runs `scenario`'s robot (params, plant, vision) in real time with its
-/// commands and events played at their times. The robot is the dynamic plant
-/// (`plant.model: kinematic` has no duties to apply: a message says so).
-/// `log` (may be null) receives the rows on the log task. Returns when `stop`
-/// is set or after `duration_s` (≤ 0: only `stop`). `status` (may be empty)
-/// is called on the calling thread about once a second.
+/// The robot a node drives, in the manner of a hardware interface: the wheels
+/// (encoder counts in, duties out) and the absolute pose source, both used
+/// from the control task only; and, when the robot is the simulated one, its
+/// world (runtime/sim_robot.h: physics and camera tasks, the true pose, the
+/// events), which the node starts and stops with its own tasks.
+struct NodeParts {
+  Drive& drive;
+  PoseSource& poses;
+  SimRobot* sim = nullptr;
+};
+
+/// Runs the controller of `scenario` (params, commands played at their
+/// times) in real time on `parts`. `log` (may be null) receives the rows on
+/// the log task (true pose NaN without a simulation). Returns when `stop` is
+/// set or after `duration_s` (≤ 0: only `stop`). `status` (may be empty) is
+/// called on the calling thread about once a second. Drive::Activate runs
+/// before the tasks start and Drive::Deactivate once the control task has
+/// stopped, on every way out.
+NodeSummary RunRealtimeNode(const Scenario& scenario, const NodeParts& parts, double duration_s,
+                            CycleSink* log, const std::atomic<bool>& stop,
+                            const std::function<void(const NodeStatus&)>& status = {},
+                            const NodeHooks* hooks = nullptr);
+
+/// The same on the simulated robot of `scenario` (its plant, camera and
+/// events; `plant.model: kinematic` has no duties to apply: a message says so).
 NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSink* log,
                             const std::atomic<bool>& stop,
                             const std::function<void(const NodeStatus&)>& status = {},

@@ -335,6 +335,7 @@ TEST(PlannerTest, ChapterTurnPhaseHoldsSpeedAtZero) {
 TEST(PlannerTest, FollowPathOfTenThousandPointsWithoutAllocating) {
   Params p = TestParams(0.01);
   p.planner.max_path_points = 12000;
+  p.planner.path_tolerance_m = 0.0;  // through every point: the circle to the spline's accuracy
   Planner planner(p);
   // A circle of radius 1 m through 10 000 points, starting at the origin
   // heading +x (the robot's pose): one lap at 0.3 m/s.

@@ -1,0 +1,134 @@
+// A follow_path command made ready to drive: the points simplified within
+// planner.path_tolerance, the spline fitted through what is kept, and the
+// speed profile along it (docs/planner.md "follow_path").
+//
+// Fitting and profiling cost O(n) to O(n log n) in the number of points (a
+// 20 000-point path takes milliseconds), so they are done where the command
+// arrives — the command server's thread, the script task, the lockstep
+// runner's loop — into a preallocated PathPlan slot of a PathPlanPool. The
+// control cycle then only swaps a ready plan in (Planner::Accept), in O(1).
+//
+// Why simplify: planners' paths are noisy (1 mm of noise on points 2 cm
+// apart) and an interpolating spline turns the noise into curvature, which
+// the speed profile answers by crawling. Points are kept by a
+// Douglas–Peucker pass with the tolerance ε, the spline is fitted through
+// the kept points, and every input point is then checked against the fitted
+// curve: where one lies farther than ε, it is kept too and the spline is
+// fitted again. So the fitted path passes within ε of every input point
+// (and through the first and the last), and ε = 0 interpolates them all.
+//
+// Memory for planner.max_path_points points is allocated in the
+// constructor; Prepare() never allocates.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "core/commands.h"
+#include "core/message.h"
+#include "core/params.h"
+#include "core/path_profile.h"
+#include "core/spline.h"
+
+namespace diffctl {
+
+/// The follow_path ghost's limits for cruise speed v [m/s] (docs/math.md §9):
+/// the planner's ramps, the turn-rate limits and the wheel speed with a margin.
+PathSpeedLimits PathLimitsFor(const Params& params, double v_mps);
+
+class PathPlan {
+ public:
+  /// Allocates for params.planner.max_path_points points.
+  explicit PathPlan(const Params& params);
+
+  /// Makes `command` (a follow_path that passed ValidateCommand) ready:
+  /// simplify, fit, check, profile. Returns false with `why` naming what was
+  /// wrong (too many points, a cusp, a limit); the plan is then not valid.
+  /// Never allocates; must not be called while a planner uses this plan.
+  bool Prepare(const Command& command, Message* why);
+
+ private:
+  bool PrepareImpl(const Command& command, Message* why);
+
+ public:
+
+  bool valid() const { return valid_; }
+  const PathSpline& spline() const { return spline_; }
+  const PathSpeedProfile& profile() const { return profile_; }
+  /// The command's own points, as given (a view into this plan).
+  std::span<const Waypoint> points() const { return {points_.get(), static_cast<size_t>(num_points_)}; }
+  /// The command with `points` pointing into this plan.
+  const Command& command() const { return command_; }
+
+  /// Points the spline was fitted through (≤ points().size()).
+  int kept_points() const { return spline_.size() + (spline_.closed() ? 1 : 0); }
+  /// Largest distance of an input point from the fitted path [m] (≤ tolerance).
+  double max_deviation_m() const { return max_deviation_m_; }
+  /// Mean speed of the profile along the path, L / (time to drive it) [m/s].
+  double mean_speed_mps() const { return mean_speed_mps_; }
+  /// The lowest cruise speed of the profile away from its start and end ramps [m/s].
+  double min_cruise_speed_mps() const { return min_cruise_mps_; }
+  /// Non-empty when the profile caps the speed far below the commanded v:
+  /// the path's curvature, not the command, sets the pace.
+  const Message& warning() const { return warning_; }
+  /// Why the last Prepare failed (empty when valid()).
+  const Message& error() const { return error_; }
+
+  // The slot's life (PathPlanPool): free → filling (the producer) → queued
+  // (in a command on its way) → in use (a planner drives it) → free.
+  /// The consumer is done with the plan (or never took it): the producer
+  /// may fill it again. Lock-free; any thread.
+  void Release() { in_use_.store(false, std::memory_order_release); }
+
+ private:
+  friend class PathPlanPool;
+  bool Simplify(std::span<const Waypoint> in);       // fills keep_ with the Douglas–Peucker set
+  double DeviationOf(int i, int segment, double s0_m, double s1_m) const;
+  bool Refine();  // adds the worst point of each span out of tolerance
+
+  PathSpeedLimits limits_;  // v_mps is the command's
+  double tolerance_m_ = 0.0;
+  int capacity_ = 0;
+  bool valid_ = false;
+  Command command_;
+  std::unique_ptr<Waypoint[]> points_;  // the command's points
+  int num_points_ = 0;
+  std::unique_ptr<Waypoint[]> fit_points_;  // the kept points, fitted through
+  std::unique_ptr<std::uint8_t[]> keep_;    // 1 where point i is kept
+  std::unique_ptr<int[]> stack_;            // Douglas–Peucker spans, 2 ints each
+  std::unique_ptr<int[]> kept_index_;       // input index of fit point j
+  PathSpline spline_;
+  PathSpeedProfile profile_;
+  double max_deviation_m_ = 0.0;
+  double mean_speed_mps_ = 0.0;
+  double min_cruise_mps_ = 0.0;
+  Message warning_;
+  Message error_;
+  std::atomic<bool> in_use_{false};
+};
+
+/// A fixed set of PathPlan slots that one producer thread fills and hands to
+/// one consumer (the control task). Lock-free and allocation-free after
+/// construction.
+class PathPlanPool {
+ public:
+  /// `slots` plans of params.planner.max_path_points points each (≥ 1).
+  PathPlanPool(const Params& params, int slots);
+
+  /// A free slot, marked in use, for the producer to Prepare; nullptr when
+  /// every slot is queued or driven (the caller reports "busy").
+  PathPlan* Acquire();
+
+  int size() const { return static_cast<int>(plans_.size()); }
+  /// Slots not free right now (a snapshot, for status and tests).
+  int in_use() const;
+
+ private:
+  std::vector<std::unique_ptr<PathPlan>> plans_;
+  int next_ = 0;  // where the producer looks first
+};
+
+}  // namespace diffctl
