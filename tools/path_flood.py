@@ -23,7 +23,7 @@ def path_line(points, k):
     pts = []
     for i in range(points):
         s = 2.0 * i / (points - 1)
-        pts.append([round(0.2 + s * 0.5, 6), round(0.15 * math.sin(3.0 * s + 0.01 * k), 6)])
+        pts.append([round(0.2 + s * 0.5, 4), round(0.15 * math.sin(3.0 * s + 0.01 * k), 4)])
     return json.dumps({"cmd": "follow_path", "v": 0.3, "points": pts, "id": k},
                       separators=(",", ":")) + "\n"
 
