@@ -198,9 +198,9 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   sim->add_option("--log", sim_options.log_path,
-                  "Write the per-cycle log (CSV, DESIGN.md §7) to FILE.csv");
+                  "Write the per-cycle log (CSV, docs/log.md) to FILE.csv");
   sim->add_option("--summary", sim_options.summary_path,
-                  "Write the summary (JSON, DESIGN.md §8) to FILE.json");
+                  "Write the summary (JSON, docs/log.md) to FILE.json");
   sim->add_option(
       "--set", sim_options.overrides,
       "Override a key of the scenario or its config, SECTION.KEY=VALUE (VALUE in YAML), "
@@ -261,7 +261,7 @@ int main(int argc, char** argv) {
                   "Play this scenario's robot, camera, commands and events in real time")
       ->check(CLI::ExistingFile);
   run->add_option("--set", run_options.overrides, "Override a key, SECTION.KEY=VALUE (as for sim)");
-  run->add_option("--log", run_options.log_path, "Write the per-cycle log (CSV, DESIGN.md §7)");
+  run->add_option("--log", run_options.log_path, "Write the per-cycle log (CSV, docs/log.md)");
   run->add_option("--summary", run_options.summary_path,
                   "Write the run's summary and per-task timing statistics (JSON; default with "
                   "--log: beside the log, X.csv -> X.json)");

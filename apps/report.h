@@ -1,4 +1,4 @@
-// `diffctl report LOG.csv -o OUT.html` (DESIGN.md §4, docs/report.md): reads
+// `diffctl report LOG.csv -o OUT.html` (docs/report.md): reads
 // a log, its summary (--summary, or the companion X.json beside X.csv), and
 // writes one self-contained HTML page of plots (io/report.h).
 #pragma once

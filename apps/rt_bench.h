@@ -1,4 +1,4 @@
-// `diffctl rt-bench`: the periodic-task mechanism alone (DESIGN.md §4): one
+// `diffctl rt-bench`: the periodic-task mechanism alone (docs/realtime.md): one
 // task with an empty body at the given rate and priority, its wake-up
 // latency, period error and overruns as JSON, comparable with cyclictest.
 #pragma once

@@ -1,4 +1,4 @@
-// `diffctl run` (DESIGN.md §4): the controller in real time on the simulated
+// `diffctl run` (docs/realtime.md): the controller in real time on the simulated
 // robot, optionally playing a scenario's commands; Ctrl-C / SIGTERM stop it
 // with the log flushed and the timing summary printed.
 #pragma once
@@ -19,7 +19,7 @@ struct RunOptions {
   std::string summary_path;
   double duration_s = 0.0;  // 0: until Ctrl-C
   bool quiet = false;
-  std::string listen = "127.0.0.1:7070";  // the command server (DESIGN.md §5)
+  std::string listen = "127.0.0.1:7070";  // the command server (docs/protocol.md)
   bool no_listen = false;
   std::string http = "127.0.0.1:8080";  // the page and its WebSocket (docs/telemetry.md)
   bool no_http = false;

@@ -1,4 +1,4 @@
-// `diffctl send` (DESIGN.md §4): the chapter's test application. Builds one
+// `diffctl send` (docs/protocol.md): the chapter's test application. Builds one
 // protocol request from the command line (or takes --json), sends it to a
 // running `diffctl run`, prints the reply readably; exit 1 on an error reply,
 // 2 when the server cannot be reached.

@@ -1,4 +1,4 @@
-// Cost of the command protocol codec (io/protocol.h, DESIGN.md §5): one
+// Cost of the command protocol codec (io/protocol.h, docs/protocol.md): one
 // request line parsed and validated, one reply encoded. Target: at least
 // 200 000 ParseRequest calls a second on one core for typical commands.
 #include <benchmark/benchmark.h>

@@ -1,5 +1,5 @@
-// Benchmarks of the planner and of one whole control cycle (DESIGN.md §1,
-// as far as it exists), on the commands a robot spends its time in.
+// Benchmarks of the planner and of one whole control cycle (docs/architecture.md
+// §2), on the commands a robot spends its time in.
 #include <benchmark/benchmark.h>
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// YAML loading of configs and scenarios (DESIGN.md §6, §9), driven by the
+// YAML loading of configs and scenarios (docs/config.md), driven by the
 // schema (config/schema.h). Everything is built in a local LoadState and
 // returned only when every check passed: loading is all-or-nothing.
 #include <yaml-cpp/yaml.h>

@@ -55,7 +55,7 @@ sections `robot`, `motor`, `encoder`, `limits`, `controller`, `planner`,
 key that is not given keeps its built-in default (the *default* column).
 `profiles/rac.yaml` is the chapter's robot and spells every default out.
 
-A **scenario** (`scenarios/*.yaml`, DESIGN.md §6) names a config with
+A **scenario** (`scenarios/*.yaml`, [below](#scenario-files)) names a config with
 `config:` and may override any key of it under the same section name. The
 overrides are merged key by key: `controller: {kx: 2}` changes `kx` and
 keeps every other controller key of the config. Without `config:` the
@@ -100,7 +100,7 @@ events `block_wheel` and `push` are refused: they need `plant.model: dynamic`.
 
 constexpr std::string_view kScenarioIntro = R"(## Scenario files
 
-A scenario file (DESIGN.md §6) has these top-level keys; any other is an error.
+A scenario file has these top-level keys; any other is an error.
 
 | key | default | unit | range | description |
 |---|---|---|---|---|
@@ -118,7 +118,7 @@ A scenario file (DESIGN.md §6) has these top-level keys; any other is an error.
 constexpr std::string_view kScenarioOutro = R"(### commands
 
 A list of maps `{t: <s>, cmd: <name>, <fields>...}`: the protocol's
-commands (DESIGN.md §5) sent at simulated time `t`, 0 <= t <= duration [s].
+commands ([protocol.md](protocol.md)) sent at simulated time `t`, 0 <= t <= duration [s].
 They are sorted by `t` (stably: commands with the same `t` keep their
 order). Each one is checked like a protocol command (finite, within the
 limits and the field, within the planner's capacities); a rejected one is

@@ -1,4 +1,4 @@
-// Loading robot configs and scenario files (DESIGN.md §6, §9). Loading is
+// Loading robot configs and scenario files (docs/config.md). Loading is
 // all-or-nothing: an unknown key, a wrong type or an out-of-range value throws
 // ConfigError naming file, line, key, value and what is allowed.
 #pragma once

@@ -520,7 +520,7 @@ std::vector<KeySpec> BuildSchema() {
   k.push_back(MakeKey(DIFFCTL_FIELD(params.field.y_max_m),
                       {"field.y_max", "m", Closed(-1e4, 1e4), "upper y edge of the field", kNow}));
 
-  // plant (scenario only): the true robot, DESIGN.md §6.
+  // plant (scenario only): the true robot, docs/config.md "plant".
   k.push_back(MakeKey(DIFFCTL_FIELD(plant.model), {"plant.model",
                                                    "",
                                                    {},

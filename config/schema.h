@@ -1,4 +1,4 @@
-// The one table of every config and scenario key (DESIGN.md §6, §9): YAML
+// The one table of every config and scenario key (docs/config.md): YAML
 // path, the C++ field it fills, type, unit, allowed range, one line of
 // documentation and whether the key is in effect in this version. Defaults
 // are not written here: they are read from a default-constructed Scenario
@@ -94,8 +94,9 @@ struct KeySpec {
   void (*write)(Scenario*, const ConfigValue&) = nullptr;  // sets the field (value already checked)
 };
 
-/// Every key, grouped by section in the order of DESIGN.md §9, then the
-/// scenario-only sections plant and vision.
+/// Every key, grouped by section in the documented order (robot, motor,
+/// encoder, limits, controller, planner, supervisor, ekf, runtime, server,
+/// field), then the scenario-only sections plant and vision.
 const std::vector<KeySpec>& Schema();
 
 /// The row of a dotted path, or nullptr.

@@ -1,4 +1,4 @@
-// Motion commands as value types, and their validation. DESIGN.md §5.
+// Motion commands as value types, and their validation (docs/protocol.md).
 // A command is checked (finite, within the configured limits, sane sizes)
 // before anything moves; a rejected command carries a message that says what
 // was wrong and what is allowed.

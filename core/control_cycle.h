@@ -1,4 +1,4 @@
-// One control cycle (DESIGN.md §1), called by both hosts: the lockstep
+// One control cycle (docs/architecture.md §2), called by both hosts: the lockstep
 // simulator and the real-time node. Allocation-free, lock-free, no I/O;
 // memory is allocated in the constructor.
 //
@@ -91,8 +91,9 @@ class ControlCycle {
   /// without Start starts at the origin with the first reading.
   void Start(const Pose2& initial_estimate, const EncoderReading& encoders);
 
-  /// One cycle, in DESIGN.md §1 order (steps 1–5 and 9 so far). Never
-  /// allocates, never throws. A non-finite value anywhere makes the output
+  /// One cycle: steps 2–7 of docs/architecture.md §2, in that order (the
+  /// host does step 1, Drive::Read, step 8, Drive::Write, and step 9, passing
+  /// the returned record on). Never allocates, never throws. A non-finite value anywhere makes the output
   /// zero, counts a warning, and the next cycle starts clean.
   const CycleRecord& Step(const CycleInput& in);
 

@@ -98,7 +98,7 @@ void ResetMrac(const MracParams& params, MracState* state, double v_mps, double 
 
 MracOutput MracStep(const MracParams& params, MracState* state, const MracInput& in) {
   MracOutput out;
-  // Bad numbers: zero output, status, state untouched (STYLE.md, MuJoCo habit).
+  // Bad numbers: zero output, status, state untouched (docs/architecture.md §6).
   if (!std::isfinite(in.v_c) || !std::isfinite(in.w_c) || !std::isfinite(in.a_ref) ||
       !std::isfinite(in.alpha_ref) || !std::isfinite(in.v_enc) || !std::isfinite(in.w_enc)) {
     out.status = MracStatus::kNonFiniteInput;

@@ -167,7 +167,7 @@ struct FieldParams {
   double y_max_m = 2.0;
 };
 
-/// Every parameter of one robot + controller (DESIGN.md §9).
+/// Every parameter of one robot + controller (docs/config.md).
 struct Params {
   RobotParams robot;
   MotorParams motor;

@@ -1,5 +1,5 @@
 // Value types shared by every layer: poses, twists, wheel pairs, angle wrap.
-// SI units throughout (DESIGN.md §3); frames follow REP-103 (x forward, y left,
+// SI units throughout (docs/architecture.md §6); frames follow REP-103 (x forward, y left,
 // heading counter-clockwise from the world x axis).
 #pragma once
 

@@ -1,4 +1,4 @@
-// The command server (DESIGN.md §5, docs/protocol.md): newline-delimited
+// The command server (docs/protocol.md): newline-delimited
 // JSON over TCP on --listen (default 127.0.0.1:7070), and, on --http
 // (default 127.0.0.1:8080), the web page's static files and a WebSocket
 // `/ws` that streams telemetry frames (docs/telemetry.md) and takes the same

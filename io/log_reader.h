@@ -1,4 +1,4 @@
-// Reading a diffctl CSV log (docs/log.md, DESIGN.md §7) whole, for
+// Reading a diffctl CSV log (docs/log.md) whole, for
 // `diffctl report` and replays. Numeric cells are parsed with std::from_chars
 // (no locale, no allocation per cell); non-numeric cells (e.g. `mode`) are
 // interned per column, so a 600 000-row log costs its numbers and a few bytes

@@ -1,4 +1,4 @@
-// The run log: CSV, one row per control cycle (DESIGN.md §7). Columns whose
+// The run log: CSV, one row per control cycle (docs/log.md). Columns whose
 // parts do not exist yet are present and empty.
 #pragma once
 

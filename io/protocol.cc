@@ -1,4 +1,4 @@
-// The command protocol codec (io/protocol.h, DESIGN.md §5, docs/protocol.md).
+// The command protocol codec (io/protocol.h, docs/protocol.md).
 //
 // ParseRequest in four steps, each of which may end with the error reply's
 // text: (1) byte checks before any JSON (length, NUL, nesting depth, empty

@@ -1,4 +1,4 @@
-// The command protocol (DESIGN.md §5) as a pure codec: bytes in, a validated
+// The command protocol (docs/protocol.md) as a pure codec: bytes in, a validated
 // request or an error out; replies to bytes. No I/O, no clocks, no global
 // state, so it is fuzzed (fuzz/codec_fuzz.cc) and unit-tested on its own.
 //
@@ -7,7 +7,7 @@
 // exactly one reply: {"ok": true, "id": ...} or
 // {"ok": false, "error": "what was wrong and what is allowed", "id": ...}.
 // The fields are those of the scenario files' commands (config/loader.cc,
-// DESIGN.md §6), checked with the same ValidateCommand; unknown commands and
+// docs/config.md), checked with the same ValidateCommand; unknown commands and
 // unknown fields are errors.
 #pragma once
 

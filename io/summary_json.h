@@ -1,4 +1,4 @@
-// The run summary as JSON (DESIGN.md §8).
+// The run summary as JSON (docs/log.md).
 #pragma once
 
 #include <string>

@@ -1,5 +1,5 @@
-// The robot's wheels as the control task sees them (DESIGN.md §1 steps 1 and
-// 8): read the encoder counts with their time, write the duties. A serial
+// The robot's wheels as the control task sees them (docs/architecture.md §2
+// steps 1 and 8): read the encoder counts with their time, write the duties. A serial
 // motor board implements it on hardware; runtime/sim_robot.h in simulation.
 // Both calls are made from the control task: they must not block, lock or
 // allocate.

@@ -1,4 +1,4 @@
-// The lockstep host (DESIGN.md §1): one thread, simulated time, deterministic
+// The lockstep host (docs/architecture.md §4): one thread, simulated time, deterministic
 // for a given scenario and seed. The plant steps at runtime.physics_rate, the
 // control cycle runs every controller.period and the supervisor every
 // supervisor.period, on one integer grid of physics steps.
@@ -39,7 +39,7 @@ struct ArrivalEvent {
   bool passed = false;
 };
 
-/// The metrics of a run (DESIGN.md §8).
+/// The metrics of a run (the summary, docs/log.md).
 struct RunSummary {
   // Tracking.
   double rms_cross_track_m = 0.0;

@@ -1,4 +1,4 @@
-// Periodic real-time tasks (DESIGN.md §1): absolute-time sleeps on a fixed
+// Periodic real-time tasks (docs/architecture.md §3): absolute-time sleeps on a fixed
 // grid t_k = t_0 + k·T of CLOCK_MONOTONIC (clock_nanosleep, TIMER_ABSTIME),
 // SCHED_FIFO priority through explicit pthread attributes, optional CPU
 // affinity, mlockall and a prefaulted stack; without the privilege, SCHED_OTHER

@@ -173,7 +173,7 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, double duration_s, CycleSi
   const std::int64_t t0 = (clock.NowNs() / kGrid + 2) * kGrid;
   auto since_start = [&](std::int64_t now_ns) { return static_cast<double>(now_ns - t0) * 1e-9; };
 
-  // Control: DESIGN.md §1 steps 1–9 on fixed buffers.
+  // Control: docs/architecture.md §2 steps 1–9 on fixed buffers.
   std::array<PoseFix, kMaxFixesPerCycle> fixes{};
   std::array<Command, kMaxCommandsPerCycle> commands{};
   std::array<std::int64_t, kMaxCommandsPerCycle> arrivals{};  // 0: a script's command

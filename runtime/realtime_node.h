@@ -1,4 +1,4 @@
-// The real-time node (DESIGN.md §1, issue 6): the control cycle on a hard
+// The real-time node (docs/architecture.md §3, docs/realtime.md): the control cycle on a hard
 // periodic task of the highest priority, the supervisor every
 // supervisor.period, the simulated robot's physics and vision tasks, a task
 // that plays a script's commands at their times, and the log task at the

@@ -2,7 +2,7 @@
 // stepped at the physics rate on its own periodic task against the wall
 // clock, its quantised encoders behind the Drive interface, and the
 // simulated camera behind a PoseSource whose frames are received on a vision
-// task of their own (DESIGN.md §1). Between the threads only lock-free
+// task of their own (docs/architecture.md §3). Between the threads only lock-free
 // mailboxes: the duties and the encoder snapshot in triple buffers, the
 // captured frames and the delivered fixes in SPSC rings.
 #pragma once
@@ -37,7 +37,7 @@ struct PlantSnapshot {
 class SimRobot : public Drive, public PoseSource {
  public:
   /// The robot of `scenario`: its params, plant and vision, and its events
-  /// (DESIGN.md §6) played by the physics task at their times since Start
+  /// (docs/config.md, events) played by the physics task at their times since Start
   /// (the commands are not used here). `clock` must outlive the robot.
   SimRobot(const Scenario& scenario, Clock* clock);
   ~SimRobot() override;

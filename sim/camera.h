@@ -1,4 +1,4 @@
-// The simulated overhead camera (DESIGN.md §6 `vision:`): noisy absolute
+// The simulated overhead camera (docs/config.md, `vision`): noisy absolute
 // poses captured on a fixed time grid, possibly dropped, blacked out or
 // corrupted by an injected outlier, delivered after a latency, oldest first.
 //

@@ -1,4 +1,4 @@
-// A scenario's events (DESIGN.md §6) played on the true robot and the camera
+// A scenario's events (docs/config.md) played on the true robot and the camera
 // at their times. The lockstep host (runtime/lockstep.h) and the simulated
 // robot of the real-time host (runtime/sim_robot.h) use this one player, so a
 // scenario disturbs the robot the same way in both.

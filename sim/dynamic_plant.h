@@ -30,7 +30,7 @@
 // sin h) by the small stage increment (series for |δ| < 0.05), so a step has
 // no transcendental call when τ_c = 0 and σ = 0.
 //
-// Disturbances (DESIGN.md §6):
+// Disturbances (docs/config.md, events):
 // - Push: an external force at the CoM in the world frame; its component
 //   along the heading enters F (m_e v̇ = F + F_push,∥ − d_v v); the lateral
 //   component is taken by the wheels' no-slip constraint (it does no work and

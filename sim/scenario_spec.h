@@ -1,5 +1,5 @@
 // What a scenario says about the true robot, the camera and the disturbances
-// (DESIGN.md §6). Plain values; config/ fills and validates them.
+// (docs/config.md). Plain values; config/ fills and validates them.
 #pragma once
 
 #include <array>

@@ -29,7 +29,7 @@ printf 't,x\n0,1\n0.1\n' > "$tmp/short.csv"
 check "report of a malformed log exits non-zero and names file and line" "[ $? -ne 0 ] && grep -q 'short.csv:3: 1 field, the header has 2' '$tmp/err'"
 "$bin" report "$tmp/log.csv" > "$tmp/out" 2> "$tmp/err"
 check "report without -o exits non-zero" "[ $? -ne 0 ] && grep -q -- '--output is required' '$tmp/err'"
-check "log header has the DESIGN.md §7 columns" "head -1 '$tmp/log.csv' | grep -q '^t,x,y,h,x_est,y_est,h_est,p_xx,p_xy,p_xh,p_yy,p_yh,p_hh,x_ref,y_ref,h_ref,e_x,e_y,e_h,v_ref,w_ref,v_d,w_d,v,w,tau_l,tau_r,duty_l,duty_r,theta_1,theta_2,theta_3,theta_4,vision,mode'"
+check "log header has the docs/log.md columns" "head -1 '$tmp/log.csv' | grep -q '^t,x,y,h,x_est,y_est,h_est,p_xx,p_xy,p_xh,p_yy,p_yh,p_hh,x_ref,y_ref,h_ref,e_x,e_y,e_h,v_ref,w_ref,v_d,w_d,v,w,tau_l,tau_r,duty_l,duty_r,theta_1,theta_2,theta_3,theta_4,vision,mode'"
 check "one log row per cycle" "[ \$((\$(wc -l < '$tmp/log.csv') - 1)) -eq \$(grep -o '\"cycles\": [0-9]*' '$tmp/s.json' | grep -o '[0-9]*$') ]"
 for key in rms_cross_track_m max_cross_track_m final_position_error_m final_heading_error_rad ekf_rmse_xy_m ekf_nees_mean cycles wall_s sim_s realtime_factor; do
   check "summary has $key" "grep -q '\"$key\"' '$tmp/s.json'"

@@ -1,4 +1,4 @@
-// Tests of ValidateCommand (core/commands.h, DESIGN.md §5): every error path
+// Tests of ValidateCommand (core/commands.h, docs/protocol.md): every error path
 // with its message, valid commands, and that validation never allocates.
 #include "core/commands.h"
 

@@ -1,4 +1,4 @@
-// Tolerance helpers for comparing computed doubles in tests (STYLE.md: never
+// Tolerance helpers for comparing computed doubles in tests (docs/architecture.md §8: never
 // EXPECT_EQ on computed doubles; state each tolerance's reason at the call).
 //
 //   EXPECT_TRUE(diffctl::test::Near(actual, expected, {.abs = 1e-12}));

@@ -1,4 +1,4 @@
-// Tests of the command protocol codec (io/protocol.h, DESIGN.md §5,
+// Tests of the command protocol codec (io/protocol.h,
 // docs/protocol.md): every malformed request with its message, every command
 // parsed with its values, the replies byte for byte, the line framer, the
 // token comparison, and a seeded robustness run over random and mutated lines.
