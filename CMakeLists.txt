@@ -53,6 +53,7 @@ add_subdirectory(config)
 add_subdirectory(runtime)
 add_subdirectory(io)
 add_subdirectory(apps)
+add_subdirectory(tools)
 
 if(DIFFCTL_BUILD_TESTS)
   enable_testing()

@@ -445,23 +445,12 @@ void RejectNotAvailableYet(const LoadState& st) {
   }
 }
 
-// One line per explicitly set key that has no effect yet and differs from its
+// One line per explicitly set key that has no effect and differs from its
 // default (a profile that restates the defaults, as rac.yaml does, is quiet),
 // in schema order.
 std::vector<std::string> InertKeyWarnings(const LoadState& st) {
   std::vector<std::string> warnings;
   static const Scenario defaults;
-  for (const KeySpec& key : Schema()) {
-    if (key.availability.in_effect || !st.set_keys.count(key.path)) continue;
-    if (FormatValue(key.value, key.read(st.scenario)) ==
-        FormatValue(key.value, key.read(defaults))) {
-      continue;
-    }
-    warnings.push_back(std::string(key.path) + " = " +
-                       FormatValue(key.value, key.read(st.scenario)) + " has no effect yet (" +
-                       std::string(key.availability.what) + " arrives with issue " +
-                       std::to_string(key.availability.issue) + ")");
-  }
   // Keys of the other gain mode (controller.gains) set to something else
   // than their default: said once each, never silently ignored.
   const bool manual = st.scenario.params.controller.gains == GainMode::kManual;

@@ -10,8 +10,9 @@ namespace diffctl {
 
 /// The whole of docs/config.md: how configs and scenario overrides work, the
 /// error format, `auto`, one table per section (key, default, unit, range,
-/// availability, description) and the scenario file keys. Deterministic;
-/// tests/config/config_doc_test.cc keeps docs/config.md equal to it.
+/// description) and the scenario file keys. Deterministic;
+/// tests/config/config_doc_test.cc fails when docs/config.md differs from it,
+/// and tools/render_config_doc.cc writes it (`./dev docs`).
 std::string RenderConfigReference();
 
 /// A config file that sets every key of `params` explicitly, each with a

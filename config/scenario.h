@@ -42,8 +42,8 @@ struct Scenario {
   // copies of a Scenario keep the views valid).
   std::vector<std::shared_ptr<const std::vector<Waypoint>>> point_storage;
   // One line per key that was set explicitly (in the config file or the
-  // scenario) but has no effect in this version yet, e.g.
-  // "controller.kv = 3 has no effect yet (MRAC arrives with issue 4)".
+  // scenario) to other than its default but has no effect, e.g.
+  // "controller.kx = 2 has no effect under controller.gains: bandwidth ...".
   std::vector<std::string> warnings;
 };
 
@@ -52,7 +52,7 @@ struct Scenario {
 Params LoadConfigFile(const std::string& path);
 
 /// Same, and appends to `warnings` (when not null) one line per key that was
-/// set explicitly but has no effect in this version yet.
+/// set explicitly but has no effect (a key of the gain mode not chosen).
 Params LoadConfigFile(const std::string& path, std::vector<std::string>* warnings);
 
 /// Loads a scenario: its `config:` (tried relative to the scenario file's

@@ -121,7 +121,6 @@ struct Row {
   std::string_view unit;
   Bounds bounds;
   std::string_view doc;
-  Availability availability;
   std::vector<std::string_view> choices = {};
   std::vector<int> allowed_integers = {};
 };
@@ -140,7 +139,6 @@ KeySpec MakeKey(Access, std::string_view field, Row row) {
   key.value.unit = row.unit;
   key.value.name = row.path.substr(row.path.rfind('.') + 1);
   key.doc = row.doc;
-  key.availability = row.availability;
   key.scope = row.path.starts_with("plant.") || row.path.starts_with("vision.")
                   ? KeyScope::kScenario
                   : KeyScope::kConfig;
@@ -154,200 +152,172 @@ KeySpec MakeKey(Access, std::string_view field, Row row) {
   [](auto& s) -> auto& { return s.member; } \
   , #member
 
-// Availability of keys. In effect since issue 2, or pending with the issue
-// that brings it; `what` completes "(<what> arrives with issue N)".
-constexpr Availability kNow{2, true, ""};
-constexpr Availability kDynamics{4, true, ""};
-constexpr Availability kMotor{4, true, ""};
-constexpr Availability kMrac{4, true, ""};
-constexpr Availability kEncoder{3, true, ""};
-constexpr Availability kEkf{3, true, ""};
-constexpr Availability kGains{5, true, ""};
-constexpr Availability kRealTime{6, true, ""};
-constexpr Availability kServer{7, true, ""};
-constexpr Availability kWatchdog{7, true, ""};
-constexpr Availability kPursuit{9, true, ""};
-constexpr Availability kDynamicPlant{4, true, ""};
-constexpr Availability kOdometryPlant{3, true, ""};
-constexpr Availability kCamera{3, true, ""};
-
 std::vector<KeySpec> BuildSchema() {
   std::vector<KeySpec> k;
   // robot: MATH.md §4 "Robot defaults".
   k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.mass_kg),
-                      {"robot.mass", "kg", OpenClosed(0, 1000), "mass m of the robot", kDynamics}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.inertia_kgm2),
-                      {"robot.inertia", "kg·m²", OpenClosed(0, 1000),
-                       "yaw inertia I about the axle midpoint", kDynamics}));
+                      {"robot.mass", "kg", OpenClosed(0, 1000), "mass m of the robot"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.robot.inertia_kgm2),
+      {"robot.inertia", "kg·m²", OpenClosed(0, 1000), "yaw inertia I about the axle midpoint"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.wheel_radius_m),
-                      {"robot.wheel_radius", "m", OpenClosed(0, 1), "wheel radius R", kNow}));
+                      {"robot.wheel_radius", "m", OpenClosed(0, 1), "wheel radius R"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.track_width_m),
                       {"robot.track_width", "m", OpenClosed(0, 10),
-                       "track width L, the full distance between the wheels", kNow}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.wheel_inertia_kgm2),
-                      {"robot.wheel_inertia", "kg·m²", Closed(0, 10),
-                       "J_w = J_wheel + N² J_rotor, per wheel", kDynamics}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.linear_damping_Nspm),
-                      {"robot.linear_damping", "N·s/m", Closed(0, 1e4),
-                       "linear damping d_v of the body", kDynamics}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.angular_damping_Nms),
-                      {"robot.angular_damping", "N·m·s", Closed(0, 1e3),
-                       "angular damping d_ω of the body", kDynamics}));
+                       "track width L, the full distance between the wheels"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.robot.wheel_inertia_kgm2),
+      {"robot.wheel_inertia", "kg·m²", Closed(0, 10), "J_w = J_wheel + N² J_rotor, per wheel"}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.robot.linear_damping_Nspm),
+              {"robot.linear_damping", "N·s/m", Closed(0, 1e4), "linear damping d_v of the body"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.robot.angular_damping_Nms),
+      {"robot.angular_damping", "N·m·s", Closed(0, 1e3), "angular damping d_ω of the body"}));
 
   // motor: MATH.md §4 "Motor defaults".
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.supply_voltage_V),
-                      {"motor.supply_voltage", "V", OpenClosed(0, 1000),
-                       "H-bridge supply V_s (100 % duty)", kMotor}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.motor.supply_voltage_V),
+      {"motor.supply_voltage", "V", OpenClosed(0, 1000), "H-bridge supply V_s (100 % duty)"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.gear_ratio),
                       {"motor.gear_ratio", "motor turns/wheel turn", OpenClosed(0, 1e4),
-                       "gear ratio N (encoder counts per wheel turn)", kEncoder}));
+                       "gear ratio N (encoder counts per wheel turn)"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.torque_constant_NmpA),
                       {"motor.torque_constant", "N·m/A", OpenClosed(0, 100),
-                       "torque constant k_M of the true motor", kMotor}));
+                       "torque constant k_M of the true motor"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.back_emf_constant_Vspr),
                       {"motor.back_emf_constant", "V·s/rad", OpenClosed(0, 100),
-                       "back-EMF constant k_E of the true motor", kMotor}));
-  k.push_back(
-      MakeKey(DIFFCTL_FIELD(params.motor.resistance_ohm),
-              {"motor.resistance", "Ω", OpenClosed(0, 1e4), "armature resistance R_a", kMotor}));
+                       "back-EMF constant k_E of the true motor"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.resistance_ohm),
+                      {"motor.resistance", "Ω", OpenClosed(0, 1e4), "armature resistance R_a"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.inductance_H),
                       {"motor.inductance", "H", Closed(0, 10),
-                       "armature inductance L_a (0: current follows voltage at once)", kMotor}));
+                       "armature inductance L_a (0: current follows voltage at once)"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.current_limit_A),
                       {"motor.current_limit", "A", OpenClosed(0, 1000),
-                       "driver current limit I_max (the chapter's I_max)", kMotor}));
-  k.push_back(MakeKey(
-      DIFFCTL_FIELD(params.motor.current_constant_ApNm),
-      {"motor.current_constant", "A/(N·m)", OpenClosed(0, 1e6),
-       "controller's current constant k_i at the motor shaft (0.487 A/mN·m = 487)", kMotor}));
+                       "driver current limit I_max (the chapter's I_max)"}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.motor.current_constant_ApNm),
+              {"motor.current_constant", "A/(N·m)", OpenClosed(0, 1e6),
+               "controller's current constant k_i at the motor shaft (0.487 A/mN·m = 487)"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.efficiency),
-                      {"motor.efficiency", "", OpenClosed(0, 1), "gearbox efficiency η", kMotor}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.viscous_friction_Nms),
-                      {"motor.viscous_friction", "N·m·s", Closed(0, 100),
-                       "viscous friction b_w at the wheel", kMotor}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.motor.coulomb_friction_Nm),
-                      {"motor.coulomb_friction", "N·m", Closed(0, 100),
-                       "Coulomb friction τ_c at the wheel", kMotor}));
+                      {"motor.efficiency", "", OpenClosed(0, 1), "gearbox efficiency η"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.motor.viscous_friction_Nms),
+      {"motor.viscous_friction", "N·m·s", Closed(0, 100), "viscous friction b_w at the wheel"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.motor.coulomb_friction_Nm),
+      {"motor.coulomb_friction", "N·m", Closed(0, 100), "Coulomb friction τ_c at the wheel"}));
 
   // encoder: MATH.md §6.
   k.push_back(MakeKey(DIFFCTL_FIELD(params.encoder.pulses_per_rev),
                       {"encoder.pulses_per_rev", "1/motor turn", Closed(1, 1e7),
-                       "encoder pulses per motor revolution, before quadrature", kEncoder}));
+                       "encoder pulses per motor revolution, before quadrature"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.encoder.quadrature), {"encoder.quadrature",
                                                                  "edges/pulse",
                                                                  Closed(1, 4),
                                                                  "edges counted per pulse",
-                                                                 kEncoder,
                                                                  {},
                                                                  {1, 2, 4}}));
 
   // limits: MATH.md §2 clamps, §9 wheel saturation.
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.limits.v_max_mps),
+              {"limits.v_max", "m/s", OpenClosed(0, 100), "|v| limit of commands and of the law"}));
   k.push_back(MakeKey(
-      DIFFCTL_FIELD(params.limits.v_max_mps),
-      {"limits.v_max", "m/s", OpenClosed(0, 100), "|v| limit of commands and of the law", kNow}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.limits.w_max_radps),
-                      {"limits.w_max", "rad/s", OpenClosed(0, 1000),
-                       "|ω| limit of commands and of the law", kNow}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.limits.wheel_speed_max_radps),
-                      {"limits.wheel_speed_max", "rad/s", OpenClosed(0, 1e4),
-                       "|ω_wheel| limit of each wheel", kNow}));
+      DIFFCTL_FIELD(params.limits.w_max_radps),
+      {"limits.w_max", "rad/s", OpenClosed(0, 1000), "|ω| limit of commands and of the law"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.limits.wheel_speed_max_radps),
+      {"limits.wheel_speed_max", "rad/s", OpenClosed(0, 1e4), "|ω_wheel| limit of each wheel"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.limits.accel_max_mps2),
                       {"limits.accel_max", "m/s²", OpenClosed(0, 1000),
-                       "linear acceleration the motors can give", kNow}));
+                       "linear acceleration the motors can give"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.limits.angular_accel_max_radps2),
                       {"limits.angular_accel_max", "rad/s²", OpenClosed(0, 1e4),
-                       "angular acceleration the motors can give", kNow}));
+                       "angular acceleration the motors can give"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.limits.saturation),
                       {"limits.saturation",
                        "",
                        {},
                        "what survives wheel-speed saturation (MATH.md §9)",
-                       kNow,
                        {"keep_turn_rate", "keep_curvature"}}));
 
   // controller: MATH.md §2 (outer law), §5 (MRAC).
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.period_s),
-                      {"controller.period", "s", Closed(1e-4, 1), "control period T_c", kNow}));
+                      {"controller.period", "s", Closed(1e-4, 1), "control period T_c"}));
   k.push_back(
       MakeKey(DIFFCTL_FIELD(params.controller.law), {"controller.law",
                                                      "",
                                                      {},
                                                      "form of the tracking law (MATH.md §2)",
-                                                     kNow,
                                                      {"chapter", "kanayama", "pure_pursuit"}}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.gains),
-                      {"controller.gains",
-                       "",
-                       {},
-                       "manual: kx, ky, kh as given; bandwidth: scheduled with speed (docs/tuning.md)",
-                       kGains,
-                       {"manual", "bandwidth"}}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.controller.gains),
+              {"controller.gains",
+               "",
+               {},
+               "manual: kx, ky, kh as given; bandwidth: scheduled with speed (docs/tuning.md)",
+               {"manual", "bandwidth"}}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.lookahead_m),
                       {"controller.lookahead", "m", Closed(0, 10),
-                       "pure_pursuit: L_0 of the lookahead L = L_0 + T_L |v_r|", kPursuit}));
+                       "pure_pursuit: L_0 of the lookahead L = L_0 + T_L |v_r|"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.lookahead_time_s),
                       {"controller.lookahead_time", "s", Closed(0, 100),
-                       "pure_pursuit: T_L of the lookahead L = L_0 + T_L |v_r|", kPursuit}));
+                       "pure_pursuit: T_L of the lookahead L = L_0 + T_L |v_r|"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.kx),
-                      {"controller.kx", "1/s", OpenClosed(0, 100), "K_x, along-track gain", kNow}));
-  k.push_back(
-      MakeKey(DIFFCTL_FIELD(params.controller.ky),
-              {"controller.ky", "1/m²", OpenClosed(0, 1e6), "K_y, cross-track gain", kNow}));
+                      {"controller.kx", "1/s", OpenClosed(0, 100), "K_x, along-track gain"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.ky),
+                      {"controller.ky", "1/m²", OpenClosed(0, 1e6), "K_y, cross-track gain"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.kh),
                       {"controller.kh", "1/s", OpenClosed(0, 1000),
-                       "K_h, heading gain (kanayama form: K_θ [1/m])", kNow}));
+                       "K_h, heading gain (kanayama form: K_θ [1/m])"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.controller.bandwidth),
+      {"controller.bandwidth", "rad/s", OpenClosed(0, 1000),
+       "ω_n of the outer loop under bandwidth gains; auto: from the robot (docs/tuning.md)"}));
   k.push_back(
-      MakeKey(DIFFCTL_FIELD(params.controller.bandwidth),
-              {"controller.bandwidth", "rad/s", OpenClosed(0, 1000),
-               "ω_n of the outer loop under bandwidth gains; auto: from the robot (docs/tuning.md)",
-               kGains}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.damping),
-                      {"controller.damping", "", OpenClosed(0, 10),
-                       "ζ under bandwidth gains; auto: 1", kGains}));
+      MakeKey(DIFFCTL_FIELD(params.controller.damping),
+              {"controller.damping", "", OpenClosed(0, 10), "ζ under bandwidth gains; auto: 1"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.longitudinal_bandwidth),
                       {"controller.longitudinal_bandwidth", "1/s", OpenClosed(0, 1000),
-                       "K_x under bandwidth gains; auto: ω_n/3 (0.6/T_c on the ideal plant)",
-                       kGains}));
+                       "K_x under bandwidth gains; auto: ω_n/3 (0.6/T_c on the ideal plant)"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.schedule_speed_min_mps),
                       {"controller.schedule_speed_min", "m/s", OpenClosed(0, 10),
                        "v_min: K_y = ω_n²/max(|v_r|, v_min)² under bandwidth gains; auto: "
-                       "max(0.05, planner.speed/2)",
-                       kGains}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.hold_integral),
-                      {"controller.hold_integral", "1/s²", Closed(0, 1e4),
-                       "K_i of the along-track integral in hold, v_c += K_i ∫x_e dt, against a steady "
-                       "pull (docs/tuning.md); auto: K_x²/2; 0: off",
-                       kGains}));
+                       "max(0.05, planner.speed/2)"}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.controller.hold_integral),
+              {"controller.hold_integral", "1/s²", Closed(0, 1e4),
+               "K_i of the along-track integral in hold, v_c += K_i ∫x_e dt, against a steady "
+               "pull (docs/tuning.md); auto: K_x²/2; 0: off"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.adaptive),
-                      {"controller.adaptive", "", {}, "MRAC adaptation on/off", kMrac}));
+                      {"controller.adaptive", "", {}, "MRAC adaptation on/off"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.calibrated_speeds),
-                      {"controller.calibrated_speeds", "", {},
+                      {"controller.calibrated_speeds",
+                       "",
+                       {},
                        "the MRAC's measured v, ω use the filter's wheel and track calibration "
-                       "(ekf.model: bias; docs/dynamics.md); false: the nominal geometry",
-                       kMrac}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.reference_bandwidth),
-                      {"controller.reference_bandwidth", "1/s", OpenClosed(0, 1e4),
-                       "a_m of the reference model", kMrac}));
-  k.push_back(
-      MakeKey(DIFFCTL_FIELD(params.controller.kv),
-              {"controller.kv", "N·s/m", OpenClosed(0, 1e6), "K_v, speed error gain", kMrac}));
-  k.push_back(
-      MakeKey(DIFFCTL_FIELD(params.controller.kw),
-              {"controller.kw", "N·m·s", OpenClosed(0, 1e6), "K_ω, turn-rate error gain", kMrac}));
-  k.push_back(
-      MakeKey(DIFFCTL_FIELD(params.controller.epsilon),
-              {"controller.epsilon", "", Closed(0, 1e9), "adaptation gains ε₁..ε₄", kMrac}));
+                       "(ekf.model: bias; docs/dynamics.md); false: the nominal geometry"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.controller.reference_bandwidth),
+      {"controller.reference_bandwidth", "1/s", OpenClosed(0, 1e4), "a_m of the reference model"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.kv),
+                      {"controller.kv", "N·s/m", OpenClosed(0, 1e6), "K_v, speed error gain"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.kw),
+                      {"controller.kw", "N·m·s", OpenClosed(0, 1e6), "K_ω, turn-rate error gain"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.epsilon),
+                      {"controller.epsilon", "", Closed(0, 1e9), "adaptation gains ε₁..ε₄"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.adaptation_filter_s),
                       {"controller.adaptation_filter", "s", Closed(0, 10),
                        "τ_f, low-pass applied alike to the errors and regressors that adapt θ̂ "
-                       "(rejects encoder quantisation); 0 = off",
-                       kMrac}));
+                       "(rejects encoder quantisation); 0 = off"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.theta_min),
                       {"controller.theta_min", "", Closed(0, 1e9),
-                       "lower bounds of θ₁..θ₄; auto: [0.25, 0, 0.25, 0] × nominal", kMrac}));
+                       "lower bounds of θ₁..θ₄; auto: [0.25, 0, 0.25, 0] × nominal"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.theta_max),
                       {"controller.theta_max", "", OpenClosed(0, 1e9),
-                       "upper bounds of θ₁..θ₄; auto: 4 × nominal", kMrac}));
+                       "upper bounds of θ₁..θ₄; auto: 4 × nominal"}));
 
   // planner: MATH.md §3, §9, §10 P1-P2.
   k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.mode),
@@ -355,64 +325,62 @@ std::vector<KeySpec> BuildSchema() {
                        "",
                        {},
                        "ghost: moving reference; chapter: jumping virtual points",
-                       kNow,
                        {"ghost", "chapter"}}));
-  k.push_back(
-      MakeKey(DIFFCTL_FIELD(params.planner.spacing_m),
-              {"planner.spacing", "m", OpenClosed(0, 10), "Δs between virtual points", kNow}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.spacing_m),
+                      {"planner.spacing", "m", OpenClosed(0, 10), "Δs between virtual points"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.accel_mps2),
                       {"planner.accel", "m/s²", OpenClosed(0, 1000),
-                       "A_r of the ghost; auto: limits.accel_max / 1.2", kNow}));
+                       "A_r of the ghost; auto: limits.accel_max / 1.2"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.turn_rate_radps),
                       {"planner.turn_rate", "rad/s", OpenClosed(0, 1000),
-                       "Ω of in-place turns; auto: limits.w_max / 1.2", kNow}));
+                       "Ω of in-place turns; auto: limits.w_max / 1.2"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.turn_accel_radps2),
                       {"planner.turn_accel", "rad/s²", OpenClosed(0, 1e4),
-                       "α of in-place turns; auto: limits.angular_accel_max / 1.2", kNow}));
+                       "α of in-place turns; auto: limits.angular_accel_max / 1.2"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.turn_in_place_threshold_rad),
                       {"planner.turn_in_place_threshold", "rad", Closed(0, kPi),
-                       "|θ_v| above this: turn in place first", kNow}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.speed_mps),
-                      {"planner.speed", "m/s", OpenClosed(0, 100),
-                       "v_f of set_point and set_trajectory legs", kNow}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.leash_m),
-                      {"planner.leash", "m", OpenClosed(0, 100),
-                       "x_l: the ghost waits when the robot lags more", kNow}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.max_path_points),
-                      {"planner.max_path_points", "", Closed(2, 1e7),
-                       "capacity of follow_path (allocated once)", kNow}));
+                       "|θ_v| above this: turn in place first"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.planner.speed_mps),
+      {"planner.speed", "m/s", OpenClosed(0, 100), "v_f of set_point and set_trajectory legs"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.planner.leash_m),
+      {"planner.leash", "m", OpenClosed(0, 100), "x_l: the ghost waits when the robot lags more"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.planner.max_path_points),
+      {"planner.max_path_points", "", Closed(2, 1e7), "capacity of follow_path (allocated once)"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.max_trajectory_points),
                       {"planner.max_trajectory_points", "", Closed(1, 1e6),
-                       "capacity of set_trajectory (allocated once)", kNow}));
+                       "capacity of set_trajectory (allocated once)"}));
 
   // supervisor: MATH.md §3.
   k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.period_s),
-                      {"supervisor.period", "s", Closed(1e-4, 10), "supervisor period T_s", kNow}));
+                      {"supervisor.period", "s", Closed(1e-4, 10), "supervisor period T_s"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.arrival_tolerance_m),
                       {"supervisor.arrival_tolerance", "m", OpenClosed(0, 10),
-                       "d_arr, default arrival distance of a target", kNow}));
+                       "d_arr, default arrival distance of a target"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.tolerance_x_m),
                       {"supervisor.tolerance_x", "m", OpenClosed(0, 10),
-                       "|x_e| window of an achieved virtual point", kNow}));
+                       "|x_e| window of an achieved virtual point"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.tolerance_y_m),
                       {"supervisor.tolerance_y", "m", OpenClosed(0, 10),
-                       "|y_e| window of an achieved virtual point", kNow}));
+                       "|y_e| window of an achieved virtual point"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.tolerance_h_rad),
                       {"supervisor.tolerance_h", "rad", OpenClosed(0, kPi),
-                       "|h_e| window of an achieved virtual point", kNow}));
+                       "|h_e| window of an achieved virtual point"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.pass_by_distance_m),
                       {"supervisor.pass_by_distance", "m", Closed(0, 10),
-                       "a passed-by target counts as arrived only this close", kNow}));
+                       "a passed-by target counts as arrived only this close"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.heading_tolerance_rad),
                       {"supervisor.heading_tolerance", "rad", OpenClosed(0, kPi),
-                       "the final turn to h is done within this", kNow}));
+                       "the final turn to h is done within this"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.arrival_timeout_s),
                       {"supervisor.arrival_timeout", "s", Closed(0, 1e6),
-                       "abort when not arrived this long after the ghost; 0: never", kNow}));
+                       "abort when not arrived this long after the ghost; 0: never"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.command_timeout_s),
                       {"supervisor.command_timeout", "s", Closed(0, 1000),
                        "a watched velocity command (from a client) not renewed within this "
-                       "stops the robot; 0: off", kWatchdog}));
+                       "stops the robot; 0: off"}));
 
   // ekf: MATH.md §7, §7.1.
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.model),
@@ -420,153 +388,144 @@ std::vector<KeySpec> BuildSchema() {
                        "",
                        {},
                        "bias: 6-state bias-augmented filter; pose: 3-state",
-                       kEkf,
                        {"bias", "pose"}}));
-  k.push_back(MakeKey(
-      DIFFCTL_FIELD(params.ekf.slip_k),
-      {"ekf.slip_k", "", Closed(0, 1), "k_s, wheel-travel noise proportional to travel", kEkf}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.ekf.slip_k),
+              {"ekf.slip_k", "", Closed(0, 1), "k_s, wheel-travel noise proportional to travel"}));
   k.push_back(
       MakeKey(DIFFCTL_FIELD(params.ekf.odometry_k_m),
-              {"ekf.odometry_k", "m", Closed(0, 1), "k_d, wheel-travel variance per metre", kEkf}));
-  k.push_back(
-      MakeKey(DIFFCTL_FIELD(params.ekf.odometry_sigma0_m),
-              {"ekf.odometry_sigma0", "m", Closed(0, 1), "σ₀, wheel-travel noise floor", kEkf}));
+              {"ekf.odometry_k", "m", Closed(0, 1), "k_d, wheel-travel variance per metre"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.odometry_sigma0_m),
+                      {"ekf.odometry_sigma0", "m", Closed(0, 1), "σ₀, wheel-travel noise floor"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.process_noise),
                       {"ekf.process_noise", "", Closed(0, 1),
-                       "σ of a pose random walk per 10 ms (Q_pose = q²·T/0.01)", kEkf}));
+                       "σ of a pose random walk per 10 ms (Q_pose = q²·T/0.01)"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.bias_prior),
-                      {"ekf.bias_prior", "", Closed(0, 1), "prior σ of a_L, a_R, g", kEkf}));
+                      {"ekf.bias_prior", "", Closed(0, 1), "prior σ of a_L, a_R, g"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.bias_walk),
                       {"ekf.bias_walk", "", Closed(0, 1),
-                       "q_a = q_g, random walk of the biases per 10 ms (MATH.md §7.1)", kEkf}));
-  k.push_back(MakeKey(
-      DIFFCTL_FIELD(params.ekf.vision_sigma_xy_m),
-      {"ekf.vision_sigma_xy", "m", OpenClosed(0, 10), "camera σ of x and y assumed", kEkf}));
+                       "q_a = q_g, random walk of the biases per 10 ms (MATH.md §7.1)"}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.ekf.vision_sigma_xy_m),
+              {"ekf.vision_sigma_xy", "m", OpenClosed(0, 10), "camera σ of x and y assumed"}));
   k.push_back(MakeKey(
       DIFFCTL_FIELD(params.ekf.vision_sigma_h_rad),
-      {"ekf.vision_sigma_h", "rad", OpenClosed(0, kPi), "camera σ of the heading assumed", kEkf}));
+      {"ekf.vision_sigma_h", "rad", OpenClosed(0, kPi), "camera σ of the heading assumed"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.gate_probability),
-                      {"ekf.gate_probability", "", Open(0, 1), "χ² gate of camera fixes", kEkf}));
+                      {"ekf.gate_probability", "", Open(0, 1), "χ² gate of camera fixes"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.reinit_after_rejections),
                       {"ekf.reinit_after_rejections", "", Closed(1, 1000),
-                       "re-initialise from the camera after this many rejections in a row", kEkf}));
-  k.push_back(MakeKey(
-      DIFFCTL_FIELD(params.ekf.history_s),
-      {"ekf.history_s", "s", Closed(0, 10), "ring length for latency-compensated fusion", kEkf}));
+                       "re-initialise from the camera after this many rejections in a row"}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.ekf.history_s),
+              {"ekf.history_s", "s", Closed(0, 10), "ring length for latency-compensated fusion"}));
 
-  // runtime: the real-time host (issue 6) and the simulator's physics rate.
+  // runtime: the real-time host and the simulator's physics rate.
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.runtime.policy),
+              {"runtime.policy", "", {}, "scheduling policy of the tasks", {"fifo", "other"}}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.runtime.priorities[0]),
+              {"runtime.priorities.control", "", Closed(1, 99), "priority of the control task"}));
   k.push_back(MakeKey(
-      DIFFCTL_FIELD(params.runtime.policy),
-      {"runtime.policy", "", {}, "scheduling policy of the tasks", kRealTime, {"fifo", "other"}}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.priorities[0]),
-                      {"runtime.priorities.control", "", Closed(1, 99),
-                       "priority of the control task", kRealTime}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.priorities[1]),
-                      {"runtime.priorities.supervisor", "", Closed(1, 99),
-                       "priority of the supervisor task", kRealTime}));
+      DIFFCTL_FIELD(params.runtime.priorities[1]),
+      {"runtime.priorities.supervisor", "", Closed(1, 99), "priority of the supervisor task"}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.runtime.priorities[2]),
+              {"runtime.priorities.vision", "", Closed(1, 99), "priority of the vision task"}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(params.runtime.priorities[3]),
+              {"runtime.priorities.command", "", Closed(1, 99), "priority of the command task"}));
   k.push_back(MakeKey(
-      DIFFCTL_FIELD(params.runtime.priorities[2]),
-      {"runtime.priorities.vision", "", Closed(1, 99), "priority of the vision task", kRealTime}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.priorities[3]),
-                      {"runtime.priorities.command", "", Closed(1, 99),
-                       "priority of the command task", kRealTime}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.priorities[4]),
-                      {"runtime.priorities.telemetry", "", Closed(1, 99),
-                       "priority of the telemetry task", kRealTime}));
+      DIFFCTL_FIELD(params.runtime.priorities[4]),
+      {"runtime.priorities.telemetry", "", Closed(1, 99), "priority of the telemetry task"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.cpu_affinity),
                       {"runtime.cpu_affinity", "", Closed(-1, 1023),
-                       "CPU the control task is pinned to; -1: no pinning", kRealTime}));
+                       "CPU the control task is pinned to; -1: no pinning"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.lock_memory),
-                      {"runtime.lock_memory", "", {}, "mlockall at start", kRealTime}));
+                      {"runtime.lock_memory", "", {}, "mlockall at start"}));
   k.push_back(
       MakeKey(DIFFCTL_FIELD(params.runtime.physics_rate_hz),
-              {"runtime.physics_rate", "Hz", Closed(10, 1e5), "simulator plant step rate", kNow}));
-  k.push_back(
-      MakeKey(DIFFCTL_FIELD(params.runtime.overrun_policy), {"runtime.overrun_policy",
-                                                             "",
-                                                             {},
-                                                             "what a control-period overrun does",
-                                                             kRealTime,
-                                                             {"warn", "halt"}}));
+              {"runtime.physics_rate", "Hz", Closed(10, 1e5), "simulator plant step rate"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(params.runtime.overrun_policy),
+      {"runtime.overrun_policy", "", {}, "what a control-period overrun does", {"warn", "halt"}}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.overrun_halt_after),
                       {"runtime.overrun_halt_after", "", Closed(1, 1e6),
-                       "overruns in a row before halt (overrun_policy: halt)", kRealTime}));
+                       "overruns in a row before halt (overrun_policy: halt)"}));
 
   // server: limits of each command connection (docs/protocol.md).
   k.push_back(MakeKey(DIFFCTL_FIELD(params.server.max_connections),
                       {"server.max_connections", "", Closed(1, 10000),
-                       "command connections at once; one more is told so and closed", kServer}));
+                       "command connections at once; one more is told so and closed"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.server.rate_limit_hz),
                       {"server.rate_limit", "1/s", OpenClosed(0, 1e6),
-                       "sustained requests a second per connection; above it, error replies",
-                       kServer}));
+                       "sustained requests a second per connection; above it, error replies"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.server.rate_burst),
                       {"server.rate_burst", "", Closed(1, 1e6),
-                       "requests a connection may send at once before the rate limit", kServer}));
+                       "requests a connection may send at once before the rate limit"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.server.idle_timeout_s),
                       {"server.idle_timeout", "s", OpenClosed(0, 1e6),
-                       "a connection that sends nothing for this long is closed", kServer}));
+                       "a connection that sends nothing for this long is closed"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.server.line_timeout_s),
                       {"server.line_timeout", "s", OpenClosed(0, 1e6),
-                       "a line not ended within this of its first byte: error, closed", kServer}));
+                       "a line not ended within this of its first byte: error, closed"}));
 
   // field: set_point targets must lie inside it.
   k.push_back(MakeKey(DIFFCTL_FIELD(params.field.x_min_m),
-                      {"field.x_min", "m", Closed(-1e4, 1e4), "lower x edge of the field", kNow}));
+                      {"field.x_min", "m", Closed(-1e4, 1e4), "lower x edge of the field"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.field.x_max_m),
-                      {"field.x_max", "m", Closed(-1e4, 1e4), "upper x edge of the field", kNow}));
+                      {"field.x_max", "m", Closed(-1e4, 1e4), "upper x edge of the field"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.field.y_min_m),
-                      {"field.y_min", "m", Closed(-1e4, 1e4), "lower y edge of the field", kNow}));
+                      {"field.y_min", "m", Closed(-1e4, 1e4), "lower y edge of the field"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.field.y_max_m),
-                      {"field.y_max", "m", Closed(-1e4, 1e4), "upper y edge of the field", kNow}));
+                      {"field.y_max", "m", Closed(-1e4, 1e4), "upper y edge of the field"}));
 
   // plant (scenario only): the true robot, docs/config.md "plant".
   k.push_back(MakeKey(DIFFCTL_FIELD(plant.model), {"plant.model",
                                                    "",
                                                    {},
                                                    "kinematic: ideal unicycle; dynamic: MATH.md §4",
-                                                   kNow,
                                                    {"kinematic", "dynamic"}}));
-  k.push_back(
-      MakeKey(DIFFCTL_FIELD(plant.mass_scale), {"plant.mass_scale", "", OpenClosed(0, 100),
-                                                "true mass = scale × robot.mass", kDynamicPlant}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(plant.inertia_scale),
-                      {"plant.inertia_scale", "", OpenClosed(0, 100),
-                       "true inertia = scale × robot.inertia", kDynamicPlant}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(plant.mass_scale), {"plant.mass_scale", "", OpenClosed(0, 100),
+                                                        "true mass = scale × robot.mass"}));
+  k.push_back(MakeKey(
+      DIFFCTL_FIELD(plant.inertia_scale),
+      {"plant.inertia_scale", "", OpenClosed(0, 100), "true inertia = scale × robot.inertia"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(plant.wheel_radius_scale),
                       {"plant.wheel_radius_scale", "", OpenClosed(0, 10),
-                       "[left, right] true radius = scale × robot.wheel_radius", kOdometryPlant}));
+                       "[left, right] true radius = scale × robot.wheel_radius"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(plant.track_width_scale),
                       {"plant.track_width_scale", "", OpenClosed(0, 10),
-                       "true track = scale × robot.track_width", kOdometryPlant}));
-  k.push_back(
-      MakeKey(DIFFCTL_FIELD(plant.wheel_slip_sigma),
-              {"plant.wheel_slip_sigma", "", Closed(0, 1),
-               "multiplicative noise on each wheel's travel, per physics step", kOdometryPlant}));
+                       "true track = scale × robot.track_width"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(plant.wheel_slip_sigma),
+                      {"plant.wheel_slip_sigma", "", Closed(0, 1),
+                       "multiplicative noise on each wheel's travel, per physics step"}));
   k.push_back(
       MakeKey(DIFFCTL_FIELD(plant.initial_pose),
-              {"plant.initial_pose", "m, m, rad", Closed(-1e4, 1e4), "[x, y, h] at t = 0", kNow}));
+              {"plant.initial_pose", "m, m, rad", Closed(-1e4, 1e4), "[x, y, h] at t = 0"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(plant.perfect_state),
-                      {"plant.perfect_state", "", {},
+                      {"plant.perfect_state",
+                       "",
+                       {},
                        "the controller gets the true pose instead of the EKF's estimate "
-                       "(controller evaluation; speeds still from the encoders)",
-                       kNow}));
+                       "(controller evaluation; speeds still from the encoders)"}));
 
   // vision (scenario only): the simulated camera.
   k.push_back(MakeKey(DIFFCTL_FIELD(vision.enabled),
-                      {"vision.enabled", "", {}, "simulate the overhead camera", kCamera}));
+                      {"vision.enabled", "", {}, "simulate the overhead camera"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(vision.rate_hz),
-                      {"vision.rate_hz", "Hz", OpenClosed(0, 1e4), "frame rate", kCamera}));
+                      {"vision.rate_hz", "Hz", OpenClosed(0, 1e4), "frame rate"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(vision.sigma_xy_m),
-                      {"vision.sigma_xy", "m", Closed(0, 10), "true noise σ of x and y", kCamera}));
-  k.push_back(MakeKey(DIFFCTL_FIELD(vision.sigma_h_rad), {"vision.sigma_h", "rad", Closed(0, kPi),
-                                                          "true noise σ of the heading", kCamera}));
+                      {"vision.sigma_xy", "m", Closed(0, 10), "true noise σ of x and y"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(vision.sigma_h_rad),
+                      {"vision.sigma_h", "rad", Closed(0, kPi), "true noise σ of the heading"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(vision.latency_s),
                       {"vision.latency_s", "s", Closed(0, 10),
-                       "capture-to-delivery delay (samples carry their capture time)", kCamera}));
-  k.push_back(MakeKey(
-      DIFFCTL_FIELD(vision.drop_probability),
-      {"vision.drop_probability", "", Closed(0, 1), "probability that a frame is lost", kCamera}));
+                       "capture-to-delivery delay (samples carry their capture time)"}));
+  k.push_back(
+      MakeKey(DIFFCTL_FIELD(vision.drop_probability),
+              {"vision.drop_probability", "", Closed(0, 1), "probability that a frame is lost"}));
   return k;
 }
 

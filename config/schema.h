@@ -1,9 +1,9 @@
 // The one table of every config and scenario key (docs/config.md): YAML
-// path, the C++ field it fills, type, unit, allowed range, one line of
-// documentation and whether the key is in effect in this version. Defaults
-// are not written here: they are read from a default-constructed Scenario
-// (and so from a default-constructed Params). The loader, the warnings and
-// docs/config.md are all derived from this table.
+// path, the C++ field it fills, type, unit, allowed range and one line of
+// documentation. Defaults are not written here: they are read from a
+// default-constructed Scenario (and so from a default-constructed Params).
+// The loader, the warnings and docs/config.md are all derived from this
+// table.
 #pragma once
 
 #include <cstdint>
@@ -69,13 +69,6 @@ struct ConfigValue {
   bool operator==(const ConfigValue&) const = default;
 };
 
-/// Whether a key is in effect in this version; if not, what brings it.
-struct Availability {
-  int issue = 2;  // the issue that made (or will make) the key effective
-  bool in_effect = true;
-  std::string_view what;  // e.g. "MRAC" in "(MRAC arrives with issue 4)"
-};
-
 /// Where a key may appear.
 enum class KeyScope {
   kConfig,    // a config file, and a scenario's overrides of it
@@ -88,7 +81,6 @@ struct KeySpec {
   std::string_view field;  // the C++ member it fills, "params.controller.kx"
   ValueSpec value;
   std::string_view doc;  // one line of documentation
-  Availability availability;
   KeyScope scope = KeyScope::kConfig;
   ConfigValue (*read)(const Scenario&) = nullptr;          // the field's current value
   void (*write)(Scenario*, const ConfigValue&) = nullptr;  // sets the field (value already checked)

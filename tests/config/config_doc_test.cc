@@ -1,10 +1,9 @@
 // docs/config.md is generated from the schema by RenderConfigReference().
-// This test fails when the file differs from the rendered text; with
-// DIFFCTL_UPDATE_DOCS=1 in the environment it rewrites the file instead.
+// This test only compares: it fails when the file differs from the rendered
+// text, and `./dev docs` (tools/render_config_doc.cc) rewrites the file.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -19,19 +18,14 @@ const std::string kDoc = std::string(DIFFCTL_SOURCE_DIR) + "/docs/config.md";
 
 TEST(ConfigDoc, MatchesTheSchema) {
   const std::string rendered = RenderConfigReference();
-  const char* update = std::getenv("DIFFCTL_UPDATE_DOCS");
-  if (update != nullptr && std::string(update) == "1") {
-    std::ofstream(kDoc, std::ios::binary) << rendered;
-    SUCCEED() << "rewrote " << kDoc;
-    return;
-  }
   std::ifstream in(kDoc, std::ios::binary);
+  ASSERT_TRUE(in.good()) << "cannot read " << kDoc;
   std::ostringstream text;
   text << in.rdbuf();
-  EXPECT_TRUE(in.good() && text.str() == rendered)
+  EXPECT_TRUE(text.str() == rendered)
       << kDoc << " is out of date with the schema (config/schema.cc). Regenerate it from the "
-      << "repository root with:\n  DIFFCTL_UPDATE_DOCS=1 build/bin/diffctl_config_tests "
-      << "--gtest_filter='ConfigDoc.*'\n(or the same with your build directory's binary).";
+      << "repository root with:\n  ./dev docs\nor, in a configured build:\n  cmake --build "
+      << "--preset release --target config_doc";
 }
 
 TEST(ConfigDoc, HasARowForEveryKey) {
@@ -41,14 +35,27 @@ TEST(ConfigDoc, HasARowForEveryKey) {
     EXPECT_THAT(doc, testing::HasSubstr("| `" + name + "` |")) << key.path;
   }
   EXPECT_THAT(doc, testing::HasSubstr("### controller\n"));
-  EXPECT_THAT(doc, testing::HasSubstr("| `kx` | `1` | 1/s | 0 < kx <= 100 | since issue 2 |"));
-  EXPECT_THAT(doc, testing::HasSubstr("| `damping` | `auto` | — | auto, or 0 < damping <= 10 | "
-                                      "since issue 5 |"));
-  EXPECT_THAT(doc, testing::HasSubstr("| `command_timeout` | `0.5` | s | 0 <= command_timeout <= "
-                                      "1000 | since issue 7 |"));
+  // key | default | unit | range | description, the last from the schema's doc line.
+  EXPECT_THAT(doc, testing::HasSubstr("| key | default | unit | range | description |\n"));
+  EXPECT_THAT(doc, testing::HasSubstr("| `kx` | `1` | 1/s | 0 < kx <= 100 | " +
+                                      std::string(FindKey("controller.kx")->doc) + " |\n"));
+  EXPECT_THAT(doc, testing::HasSubstr("| `damping` | `auto` | — | auto, or 0 < damping <= 10 | " +
+                                      std::string(FindKey("controller.damping")->doc) + " |\n"));
+  EXPECT_THAT(doc,
+              testing::HasSubstr("| `command_timeout` | `0.5` | s | 0 <= command_timeout <= "
+                                 "1000 | " +
+                                 std::string(FindKey("supervisor.command_timeout")->doc) + " |\n"));
   EXPECT_THAT(doc, testing::HasSubstr("### server\n"));
   EXPECT_THAT(doc, testing::HasSubstr("### commands"));
   EXPECT_THAT(doc, testing::HasSubstr("### events"));
+}
+
+// How to regenerate the page is written in it, and it is not the test.
+TEST(ConfigDoc, SaysHowItIsRegenerated) {
+  const std::string doc = RenderConfigReference();
+  EXPECT_THAT(doc, testing::HasSubstr("./dev docs"));
+  EXPECT_THAT(doc, testing::HasSubstr("--target config_doc"));
+  EXPECT_THAT(doc, testing::Not(testing::HasSubstr("DIFFCTL_UPDATE_DOCS")));
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // Loading config files (LoadConfigText / LoadConfigFile): every error path
-// with file, line, key and what is allowed; cross-key checks; values that are
-// not available yet; warnings for keys not in effect yet.
+// with file, line, key and what is allowed; cross-key checks; the comparison
+// law and bandwidth gains load; warnings only for keys that do nothing.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -321,22 +321,22 @@ TEST(ConfigLoader, CrossKeyThetaBounds) {
   EXPECT_NO_THROW(LoadConfigText("controller:\n  theta_min: [5, 5, 5, 5]\n", "a.yaml"));
 }
 
-TEST(ConfigLoader, NotAvailableYet) {
-  // The pure-pursuit comparison law is in since issue 9.
+TEST(ConfigLoader, ComparisonLawAndBandwidthGainsLoad) {
+  // The pure-pursuit comparison law is a choice of controller.law.
   EXPECT_EQ(LoadConfigText("controller:\n  law: pure_pursuit\n  lookahead: 0.1\n", "a.yaml")
                 .controller.law,
             TrackingLawForm::kPurePursuit);
-  // Bandwidth gains are in effect since issue 5.
+  // Bandwidth gains with an explicit bandwidth.
   EXPECT_NO_THROW(LoadConfigText("controller:\n  gains: bandwidth\n  bandwidth: 3\n", "a.yaml"));
 }
 
-TEST(ConfigLoader, WarningsForKeysNotInEffect) {
+TEST(ConfigLoader, KeysThatTakeEffectDoNotWarn) {
   std::vector<std::string> warnings;
   LoadConfigText(
       "controller: {kv: 3}\nsupervisor: {command_timeout: 1}\nruntime: {priorities: {vision: "
       "30}}\n",
       "a.yaml", &warnings);
-  // Every key is in effect since issue 7 (the watchdog was the last).
+  // The MRAC gain, the command watchdog and a task priority all take effect.
   EXPECT_TRUE(warnings.empty());
   // A key that is in effect gives no warning; nor does a key left at its default.
   warnings.clear();

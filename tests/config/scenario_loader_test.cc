@@ -1,6 +1,6 @@
 // Loading scenarios (LoadScenarioText / LoadScenarioFile): top keys, the
 // config path, overrides merged key by key, plant, vision, commands, events,
-// what is not available yet and warnings.
+// what the kinematic plant refuses and warnings.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -58,7 +58,7 @@ TEST(ScenarioLoader, DefaultsWithoutConfig) {
   EXPECT_EQ(s.duration_s, 30.0);
   EXPECT_EQ(s.seed, 7u);
   EXPECT_EQ(s.params.controller.ky, Params{}.controller.ky);
-  EXPECT_EQ(s.plant.model, PlantModel::kDynamic);  // issue 4: the dynamic plant by default
+  EXPECT_EQ(s.plant.model, PlantModel::kDynamic);  // the dynamic plant by default
   EXPECT_FALSE(s.plant.perfect_state);
   EXPECT_TRUE(s.vision.enabled);  // the chapter's robot has its overhead camera
   EXPECT_TRUE(s.commands.empty());
@@ -295,8 +295,8 @@ TEST(ScenarioLoader, Vision) {
               HasSubstr("vision.enabled: expected true or false (got 1;"));
 }
 
-TEST(ScenarioLoader, NotAvailableYetInThePlantAndCamera) {
-  // The dynamic plant is simulated since issue 4; mass and inertia scales need it.
+TEST(ScenarioLoader, WhatThePlantsAndTheCameraAccept) {
+  // Mass and inertia scales need the dynamic plant.
   EXPECT_NO_THROW(Load("duration: 5\nplant:\n  model: dynamic\n  mass_scale: 1.5\n"));
   EXPECT_EQ(
       ScenarioErrorOf("plant:\n  model: kinematic\n  mass_scale: 1.2\n"),
@@ -305,7 +305,7 @@ TEST(ScenarioLoader, NotAvailableYetInThePlantAndCamera) {
   EXPECT_EQ(ScenarioErrorOf("plant:\n  model: kinematic\n  inertia_scale: 0.5\n"),
             "scenarios/x.yaml:3: plant.inertia_scale: the kinematic plant has no inertia; use "
             "plant.model: dynamic (got 0.5; allowed: 1 with plant.model: kinematic)");
-  // Imperfect wheels, slip and the camera are simulated since issue 3.
+  // Imperfect wheels, slip and the camera are simulated on either plant.
   EXPECT_NO_THROW(Load(
       "plant:\n  wheel_radius_scale: [1, 1.002]\n  track_width_scale: 1.01\n  wheel_slip_sigma: "
       "0.01\nvision:\n  rate_hz: 30\n  enabled: true\n"));
@@ -313,12 +313,12 @@ TEST(ScenarioLoader, NotAvailableYetInThePlantAndCamera) {
             TrackingLawForm::kPurePursuit);
 }
 
-TEST(ScenarioLoader, WarningsForKeysNotInEffect) {
+TEST(ScenarioLoader, KeysThatTakeEffectDoNotWarn) {
   // plant.mass_scale = 1 restates the default: quiet (any other value is an error today).
   const Scenario s =
       Load("supervisor: {command_timeout: 2}\nplant: {mass_scale: 1}\nvision: {rate_hz: 60}\n");
-  // vision.rate_hz is in effect (issue 3): no warning.
-  EXPECT_TRUE(s.warnings.empty());  // the watchdog is in effect since issue 7
+  // vision.rate_hz and the command watchdog take effect: no warning.
+  EXPECT_TRUE(s.warnings.empty());
 }
 
 TEST(ScenarioLoader, WarningsIncludeTheConfigFile) {
@@ -501,15 +501,12 @@ TEST(ScenarioCommands, WrongFieldValues) {
 }
 
 TEST(ScenarioCommands, ValidationFailure) {
-  // A command the protocol would refuse: |v| above limits.v_max.
-  Command probe;
-  probe.type = CommandType::kSetVelocity;
-  probe.v_mps = 100.0;
-  Message why;
-  if (ValidateCommand(probe, Params{}, &why)) GTEST_SKIP() << "ValidateCommand is still a stub";
-  EXPECT_THAT(ScenarioErrorOf("duration: 5\ncommands:\n  - {t: 0, cmd: halt}\n"
-                              "  - {t: 1, cmd: set_velocity, v: 100, angle: 0}\n"),
-              StartsWith("scenarios/x.yaml:4: commands[1] (set_velocity): "));
+  // A command the protocol would refuse: |v| = 100 m/s above the default
+  // limits.v_max = 0.5 m/s, so the message names the range [-0.5, 0.5].
+  EXPECT_EQ(ScenarioErrorOf("duration: 5\ncommands:\n  - {t: 0, cmd: halt}\n"
+                            "  - {t: 1, cmd: set_velocity, v: 100, angle: 0}\n"),
+            "scenarios/x.yaml:4: commands[1] (set_velocity): v = 100 m/s is outside [-0.5, 0.5] "
+            "m/s (limits.v_max)");
   // The overrides are in force when commands are checked.
   EXPECT_NO_THROW(
       Load("limits: {v_max: 2}\ncommands:\n  - {t: 1, cmd: set_velocity, v: 1.5, angle: 0}\n"));

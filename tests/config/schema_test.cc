@@ -48,41 +48,17 @@ TEST(Schema, PathsAreUniqueAndDocumented) {
     if (key.value.type == KeyType::kEnum) {
       EXPECT_GE(key.value.choices.size(), 2u) << key.path;
     }
-    if (!key.availability.in_effect) {
-      EXPECT_FALSE(key.availability.what.empty()) << key.path;
-    }
     EXPECT_EQ(FindKey(key.path), &key);
   }
   EXPECT_EQ(FindKey("robot.mas"), nullptr);
 }
 
-TEST(Schema, SectionsFollowDesign) {
+TEST(Schema, SectionsAreInTheDocumentedOrder) {
   const std::vector<std::string_view> config = {"robot",      "motor",   "encoder",    "limits",
                                                 "controller", "planner", "supervisor", "ekf",
                                                 "runtime",    "server",  "field"};
   EXPECT_EQ(SectionNames(KeyScope::kConfig), config);
   EXPECT_EQ(SectionNames(KeyScope::kScenario), (std::vector<std::string_view>{"plant", "vision"}));
-}
-
-// The keys in effect in this version (issue 2), as listed in the brief.
-TEST(Schema, KeysNotInEffectAreThoseOfLaterIssues) {
-  // Issue 7 put the last one, the command watchdog, in effect.
-  std::set<std::string> expected = {};
-  std::set<std::string> actual;
-  for (const KeySpec& key : Schema()) {
-    const std::string path(key.path);
-    if (!key.availability.in_effect) actual.insert(path);
-  }
-  EXPECT_EQ(actual, expected);
-}
-
-TEST(Schema, IssuesOfPendingKeys) {
-  EXPECT_EQ(FindKey("controller.bandwidth")->availability.issue, 5);
-  EXPECT_TRUE(FindKey("controller.bandwidth")->availability.in_effect);
-  EXPECT_EQ(FindKey("controller.damping")->availability.issue, 5);
-  EXPECT_EQ(FindKey("runtime.cpu_affinity")->availability.issue, 6);
-  EXPECT_TRUE(FindKey("runtime.cpu_affinity")->availability.in_effect);
-  EXPECT_EQ(FindKey("supervisor.command_timeout")->availability.issue, 7);
 }
 
 // A value of the key's type, valid for its bounds and different from `now`.
