@@ -1,4 +1,4 @@
-// `diffctl replay LOG.csv` (issue 8): the page driven by a recorded log, with
+// `diffctl replay LOG.csv` (docs/telemetry.md): the page driven by a recorded log, with
 // a timeline (seek, pause, speed), on --http (default 127.0.0.1:8080).
 #pragma once
 

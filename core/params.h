@@ -114,12 +114,12 @@ struct SupervisorParams {
   double pass_by_distance_m = 0.05;     // passed-by arrival only this close
   double heading_tolerance_rad = 0.05;  // final turn to h_T done within this
   double arrival_timeout_s = 10.0;      // after the ghost reached a target; 0 = never abort
-  double command_timeout_s = 0.5;       // velocity-command watchdog (issue 7); 0 disables
+  double command_timeout_s = 0.5;       // velocity-command watchdog; 0 disables
 };
 
 enum class EkfModel { kBias, kPose };
 
-/// Extended Kalman filter. MATH.md §7, §7.1 (issue 3).
+/// Extended Kalman filter. MATH.md §7, §7.1.
 struct EkfParams {
   EkfModel model = EkfModel::kBias;
   double slip_k = 0.02;             // k_s
@@ -138,7 +138,7 @@ struct EkfParams {
 enum class SchedulingPolicy { kFifo, kOther };
 enum class OverrunPolicy { kWarn, kHalt };
 
-/// Real-time host (issue 6) and the simulator's physics rate.
+/// Real-time host (docs/realtime.md) and the simulator's physics rate.
 struct RuntimeParams {
   SchedulingPolicy policy = SchedulingPolicy::kFifo;
   std::array<int, 5> priorities{80, 70, 60, 50,
@@ -150,7 +150,7 @@ struct RuntimeParams {
   int overrun_halt_after = 5;
 };
 
-/// The command server (issue 7): limits of each client connection.
+/// The command server (docs/protocol.md): limits of each client connection.
 struct ServerParams {
   int max_connections = 32;
   double rate_limit_hz = 200.0;  // sustained requests a second per connection

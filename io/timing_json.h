@@ -13,7 +13,7 @@ namespace diffctl {
 ///  "p99_us", "p999_us", "max_us", "count"}}
 nlohmann::ordered_json TaskStatsToJson(const TaskStats& stats);
 
-/// {"min", "mean", "p99", "p999", "max"} in µs (rt-bench's brief form).
+/// {"min", "mean", "p99", "p999", "max"} in µs (rt-bench's short form).
 nlohmann::ordered_json HistogramBriefJson(const Histogram& h);
 
 }  // namespace diffctl

@@ -3,7 +3,7 @@
 // beside the simulation instead of inside its loop. Lossless: when the worker
 // falls behind by `max_batches` batches, OnCycle waits (this is the lockstep
 // host, not the real-time control path; the real-time node's log task drops
-// rows instead, issue 6).
+// rows instead).
 //
 // Rows are copied into batches of `batch_rows`; the target sees them in
 // order, on the worker thread only. Finish() (called by RunLockstep before it

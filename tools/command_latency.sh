@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Command latency of `diffctl run` (issue 7): from a command's arrival at the
+# Command latency of `diffctl run` (docs/protocol.md): from a command's arrival at the
 # server to the duty written by the control cycle that applied it, with the
 # simulated robot in real time. Sends N set_point commands 10–99 ms apart
 # (uncorrelated with the 52 ms control grid) with `diffctl send`, then prints

@@ -293,12 +293,12 @@ DISCUSSION = """\
 ## Where diffctl departs from the chapter, and why
 
 The chapter's equations have errors that a faithful copy would reproduce;
-MATH.md §8 lists them and diffctl follows MATH.md. The ones that change the
+[math.md](math.md) §8 lists them and diffctl follows [math.md](math.md). The ones that change the
 figures above:
 
 - **Units of the gains (erratum 25).** The chapter's K_x, K_y, K_h mixed mm
   and m/s. In SI its very soft, soft and hard controllers are K_y = 20, 90,
-  120 1/m² with K_x = 0.1 1/s and K_h = 2.4 1/s (MATH.md §2); those are the
+  120 1/m² with K_x = 0.1 1/s and K_h = 2.4 1/s ([math.md](math.md) §2); those are the
   values the tuning rows run. diffctl's default is not a fixed K_y but gains
   scheduled with speed from a chosen bandwidth (docs/tuning.md).
 - **Signs of the law and its proof (errata 5–9).** K_x x_e enters with a plus
@@ -312,14 +312,14 @@ figures above:
   moving reference instead and has no saw-tooth.
 - **The adaptive law (errata 12–14).** θ₂ and θ₄ take v_m and ω_m as
   regressors, not v̇_d, and the torque map gives M = L(τ_R − τ_L)/(2R).
-  Beyond the chapter, MATH.md §10 adds acceleration feed-forward, midpoint
+  Beyond the chapter, [math.md](math.md) §10 adds acceleration feed-forward, midpoint
   damping, normalised and frozen adaptation and a stiffer inner loop.
 - **Odometry and the filter (errata 17–23).** 2048 counts a motor turn,
   Δh = (d_R − d_L)/L, and the full EKF update with W Σ Wᵀ and a wrapped
   heading innovation. The default filter also estimates the wheel-radius and
-  track errors (MATH.md §7.1); the Kalman rows run the chapter's 3-state
+  track errors ([math.md](math.md) §7.1); the Kalman rows run the chapter's 3-state
   filter (`ekf.model: pose`) and the baselines show the bias filter.
-- **Arrival and hold (MATH.md §3).** Halting on arrival overshoots; diffctl
+- **Arrival and hold ([math.md](math.md) §3).** Halting on arrival overshoots; diffctl
   holds at the target and keeps regulating. In the chapter's planner mode a
   leg has no end, so a robot that misses its target by more than 5 cm would
   drive on for ever; diffctl turns it back (three times) and then halts it.
@@ -340,7 +340,7 @@ figures above:
 - **What is not the chapter's.** The chapter's robot, cable force and field
   coordinates are not given as numbers: the scenarios state what they assume
   (a 2 % wheel-radius mismatch in the tuning study, a 0.02 N cable, the field
-  cases' points). The simulated robot is MATH.md §4's model of it.
+  cases' points). The simulated robot is the model of [math.md](math.md) §4.
 """
 
 
@@ -518,11 +518,11 @@ def write_page(args, pages, rows_out, baseline_tables, kalman_lines, dirty):
       f"machine. `ctest -R ChapterScenarios` checks the qualitative results "
       f"(tests/runtime/chapter_scenarios_test.cc).\n")
     w("## The experiments\n")
-    w("\"The chapter\" is what the chapter reports, as the issue that asked for this page cites "
-      "it: its numbers where it gives one (\"≤ 2 cm\", \"1–2 cm\", \"virtually equal to "
-      "52 ms\"), otherwise what its plots show. The chapter's robot, cable and field coordinates "
-      "are not given as numbers: each scenario file says what it assumes. Plots: `diffctl "
-      "report` of the run's log (docs/report.md).\n")
+    w("\"The chapter\" is what the chapter reports: its numbers where it gives one "
+      "(\"≤ 2 cm\", \"1–2 cm\", \"virtually equal to 52 ms\"), otherwise what its plots "
+      "show. The chapter's robot, cable and field coordinates are not given as numbers: each "
+      "scenario file says what it assumes. Plots: `diffctl report` of the run's log "
+      "(docs/report.md).\n")
     w("| experiment | the chapter | diffctl | reproduce | plots |")
     w("|---|---|---|---|---|")
     for title, chapter, cell, command, plot in rows_out:

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Telemetry cost and latency (issue 8 targets): diffctl run with the page's
+"""Telemetry cost and latency against its targets: diffctl run with the page's
 server on a loopback port and N WebSocket clients reading frames for S
 seconds. Prints the server thread's CPU (% of one core, from
 /proc/PID/task/TID/stat, the thread named diffctl-server), the frames each

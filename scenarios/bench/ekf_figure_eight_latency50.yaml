@@ -1,4 +1,4 @@
-# Estimation target (issue 3): a figure-eight at 0.5 m/s on robot R0
+# Estimation target: a figure-eight at 0.5 m/s on robot R0
 # (profiles/r0.yaml, MATH.md §10) with imperfect wheels (radii +0.2 % /
 # −0.2 %, track +1 %), wheel slip, a 30 Hz camera (σ 5 mm, 0.02 rad, 5 % drops,
 # 50 ms latency) and a 3 s blackout, at its 100 Hz control rate. The slip is

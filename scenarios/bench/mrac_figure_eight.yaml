@@ -1,7 +1,7 @@
-# Tracking target (issue 4): a figure-eight follow_path at 0.5 m/s for 60 s on
+# Tracking target: a figure-eight follow_path at 0.5 m/s for 60 s on
 # robot R0 (profiles/r0.yaml: 1.5 kg, 0.15 m track, 0.03 m wheels, 10 ms
 # control), dynamic plant with DC motors, quantised encoders and the MRAC.
-# The controller is given the true pose (plant.perfect_state), as the issue's
+# The controller is given the true pose (plant.perfect_state), as the target's
 # figures presume; the speeds still come from the 1040-count encoders.
 # Points 2 mm apart, so that the polyline metric is within
 # (2 mm)²·κ_max/8 ≈ 2 µm of the true curve.

@@ -1,4 +1,4 @@
-# Tracking target (issue 4): a 1 m square of set_trajectory points with
+# Tracking target: a 1 m square of set_trajectory points with
 # headings at 0.5 m/s on robot R0 (profiles/r0.yaml, A_r = 4 m/s²), dynamic
 # plant, MRAC, true pose to the controller (plant.perfect_state, as for the
 # figure-eight). Targets: done in ≤ 10 s (the last arrival event), never more

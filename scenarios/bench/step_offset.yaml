@@ -1,4 +1,4 @@
-# Gain-design target (issue 5): a straight follow_path at 0.3 m/s on robot R0
+# Gain-design target: a straight follow_path at 0.3 m/s on robot R0
 # (profiles/r0.yaml, 10 ms control) from 10 cm beside the line, heading
 # 0.3 rad further away from it, on the ideal plant (the commanded v, ω applied
 # exactly) with the true pose. Default (auto) gains: on the ideal plant

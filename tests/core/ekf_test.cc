@@ -32,8 +32,8 @@ using Matrix6 = Ekf::Matrix6;
 constexpr DriveGeometry kGeometry{0.025, 0.07};  // R = 25 mm, L = 70 mm (MATH.md §4)
 constexpr double kTick_s = 0.01;                 // 10 ms control ticks (MATH.md §7.1 tests)
 
-// The miscalibration of the brief: radii +0.2 % (left) and −0.2 % (right), the
-// track 1 % wider than nominal. True distance = (1 + a_j) d_j, so a_L = 0.002,
+// The estimation target's miscalibration (scenarios/bench/ekf_figure_eight.yaml):
+// radii +0.2 % (left) and −0.2 % (right), the track 1 % wider than nominal. True distance = (1 + a_j) d_j, so a_L = 0.002,
 // a_R = −0.002; L_true = L/(1 + g) = 1.01 L gives g = 1/1.01 − 1 = −0.00990099.
 constexpr double kTrueAl = 0.002;
 constexpr double kTrueAr = -0.002;
@@ -99,7 +99,7 @@ class TruthSim {
   std::normal_distribution<double> normal_{0.0, 1.0};
 };
 
-/// The turning path of the brief: v = 0.3 m/s, ω = 0.9 sin(0.35 t).
+/// The turning path of the consistency tests: v = 0.3 m/s, ω = 0.9 sin(0.35 t).
 Twist2 TurningPath(double t_s) { return {0.3, 0.9 * std::sin(0.35 * t_s)}; }
 Twist2 StraightPath(double) { return {0.3, 0.0}; }
 
@@ -110,7 +110,7 @@ struct RunSpec {
   int fix_every = 3;
   int delay_ticks = 0;            // fixes arrive this many ticks after capture
   double capture_fraction = 1.0;  // capture at t_{k−1} + fraction·T (1: at the tick)
-  bool random_biases = true;      // truth biases drawn from the filter's prior (else the brief's)
+  bool random_biases = true;      // truth biases drawn from the filter's prior (else the target's)
 };
 
 struct RunResult {
@@ -550,8 +550,8 @@ TEST(EkfTest, BiasModelConsistentOverFiftyRuns) {
   EXPECT_LE(c.outcomes_other, 0.003 * c.nis_count + 3);
 }
 
-TEST(EkfTest, BiasModelConsistentWithBriefBiases) {
-  // The brief's fixed miscalibration (+0.2 %, −0.2 %, 1 %) instead of prior draws: the prior
+TEST(EkfTest, BiasModelConsistentWithTheTargetsBiases) {
+  // The target's fixed miscalibration (+0.2 %, −0.2 %, 1 %) instead of prior draws: the prior
   // is wider than the truth's bias error, so NEES may sit low early, but must stay in band.
   // With M = 500 (three seed sets) the mean NEES is 2.80–2.86 here against 2.97–3.09 with prior
   // draws: the filter is slightly conservative, never overconfident. So: few ticks above the
@@ -559,8 +559,8 @@ TEST(EkfTest, BiasModelConsistentWithBriefBiases) {
   RunSpec spec;
   spec.random_biases = false;
   const Consistency c = MonteCarlo(spec, 50, 2000);
-  Report("bias, brief biases", c);
-  std::printf("[bias, brief biases] %.1f %% of ticks above the band\n", 100.0 * c.above_fraction);
+  Report("bias, target biases", c);
+  std::printf("[bias, target biases] %.1f %% of ticks above the band\n", 100.0 * c.above_fraction);
   EXPECT_GE(c.band_fraction, 0.80);
   EXPECT_LE(c.above_fraction, 0.025);
   EXPECT_TRUE(Near(c.mean_nis, 3.0, {.abs = c.nis_half_band}));
@@ -603,7 +603,7 @@ TEST(EkfTest, StraightPathKeepsTheUnobservablePrior) {
 }
 
 TEST(EkfTest, BiasesConvergeOnATurningPath) {
-  // 60 s on the turning path with the brief's biases: each estimate within 3σ of the truth,
+  // 60 s on the turning path with the target's biases: each estimate within 3σ of the truth,
   // and σ well below the prior (0.005, 0.005, 0.02) — they are observable when turning.
   for (std::uint64_t seed : {11u, 12u, 13u, 14u, 15u}) {
     Running r(seed);

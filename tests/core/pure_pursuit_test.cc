@@ -1,4 +1,4 @@
-// The pure-pursuit comparison law (controller.law: pure_pursuit, issue 9):
+// The pure-pursuit comparison law (controller.law: pure_pursuit):
 // its goal point and arc by hand, exactness on a circle, convergence from a
 // lateral offset on a line (forwards and in reverse), and the turn in place.
 #include <gtest/gtest.h>

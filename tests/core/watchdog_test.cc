@@ -1,4 +1,4 @@
-// The command watchdog (issue 7): a watched velocity command (from a live
+// The command watchdog (supervisor.command_timeout): a watched velocity command (from a live
 // client) not renewed within supervisor.command_timeout halts the robot with
 // the reason kWatchdog; scripted commands, other motion commands and a
 // timeout of 0 are not watched. Simulated time: one cycle every period.

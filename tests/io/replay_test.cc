@@ -1,4 +1,4 @@
-// Replays (issue 8): the codec's replay requests, the ReplayPort's playback
+// Replays (docs/telemetry.md): the codec's replay requests, the ReplayPort's playback
 // (seek, pause, speed, clamping, the log's row at the playback time) and the
 // server in replay mode (motion commands refused, playback requests taken).
 #include "io/replay.h"

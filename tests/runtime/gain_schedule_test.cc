@@ -1,4 +1,4 @@
-// Bandwidth gains in the whole loop (issue 5): the lateral error decays the
+// Bandwidth gains in the whole loop (docs/tuning.md): the lateral error decays the
 // same way at every speed and as ω_n, ζ say; the derived gains of the
 // chapter's robot and of R0 take a 10 cm / 0.3 rad step without holding the
 // drive in saturation; and the targets of scenarios/bench/step_offset.yaml.
@@ -136,7 +136,7 @@ TEST(GainScheduleTest, StepOffsetTargets) {
   // scenarios/bench/step_offset.yaml: R0, ideal plant, auto gains (ω_n = 12).
   const Scenario s = LoadScenarioFile(kRoot + "/scenarios/bench/step_offset.yaml");
   const MeasuredStep m = MeasureScenario(s);
-  // Issue 5: settles within 0.6 s, ≤ 1 mm overshoot, ≤ 9.8 mm RMS over 20 s.
+  // The gain-design target: settles within 0.6 s, ≤ 1 mm overshoot, ≤ 9.8 mm RMS over 20 s.
   // (Measured: 0.54 s, 0 mm, 8.32 mm.)
   EXPECT_LE(m.settle_s, 0.6);
   EXPECT_LE(m.overshoot_m, 1e-3);

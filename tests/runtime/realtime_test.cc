@@ -1,4 +1,4 @@
-// The real-time mechanisms (issue 6): the periodic schedule's overrun and skip
+// The real-time mechanisms (docs/realtime.md): the periodic schedule's overrun and skip
 // logic with a fake clock (deterministic), histogram percentiles on known
 // inputs, the lock-free mailboxes with two threads and counted items (run
 // under ThreadSanitizer too: the `tsan` preset), the privilege fallback.

@@ -1,4 +1,4 @@
-// Precision of the whole loop on the dynamic plant (issue 4's targets, as
+// Precision of the whole loop on the dynamic plant (the tracking targets, as
 // deterministic regression tests; the figures themselves are reported by
 // `./dev bench`): robot R0, quantised encoders, MRAC, the controller given the
 // true pose (plant.perfect_state), the scenarios of scenarios/bench/.
@@ -41,7 +41,7 @@ TEST(TrackingTest, FigureEightNominalAndHeavyRobot) {
     EXPECT_EQ(s->duty_saturated_cycles, 0);
     EXPECT_EQ(s->nonfinite_warnings, 0);
   }
-  // Issue 4: ≤ 0.05 mm RMS to the true curve, nominal and 1.5×; adaptation
+  // The targets: ≤ 0.05 mm RMS to the true curve, nominal and 1.5×; adaptation
   // at least twice as good as the nominal parameters on the heavy robot.
   // (Measured: 4.7 µm, 21.9 µm, 141 µm; the first 3 s, before θ̂₃ has seen
   // a curve, are most of the heavy robot's error.)

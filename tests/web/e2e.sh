@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# End-to-end test of the page (issue 8): diffctl run on the simulated robot
+# End-to-end test of the page (docs/telemetry.md): diffctl run on the simulated robot
 # with the page on an ephemeral loopback port, then web/tests/e2e/e2e.mjs in
 # headless Chromium (/usr/bin/chromium, never a downloaded browser): the page
 # loads, draws the field and the robot, a click sends a set_point and the

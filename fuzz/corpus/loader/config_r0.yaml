@@ -2,7 +2,7 @@
 # which MATH.md's precision figures were verified (1.5 kg, 0.15 m track,
 # 0.03 m wheels, 20:1 DC motors, 1040-count encoders per wheel turn, 10 ms
 # control, 1 kHz plant). Keys not given keep the built-in defaults
-# (docs/config.md). The motor values are assumed (for issue 4).
+# (docs/config.md). The motor values are assumed (see `motor` below).
 
 robot:
   mass: 1.5                 # [kg]
