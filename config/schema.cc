@@ -485,7 +485,8 @@ std::vector<KeySpec> BuildSchema() {
   k.push_back(MakeKey(DIFFCTL_FIELD(plant.model), {"plant.model",
                                                    "",
                                                    {},
-                                                   "kinematic: ideal unicycle; dynamic: MATH.md §4",
+                                                   "kinematic: ideal unicycle; dynamic: "
+                                                   "MATH.md §4",
                                                    {"kinematic", "dynamic"}}));
   k.push_back(MakeKey(DIFFCTL_FIELD(plant.mass_scale), {"plant.mass_scale", "", OpenClosed(0, 100),
                                                         "true mass = scale × robot.mass"}));

@@ -72,10 +72,11 @@ class Ekf {
   /// sigmas, negative noise terms, gate_probability outside (0, 1) or a ring over 1e6 entries.
   Ekf(const EkfParams& params, const DriveGeometry& geometry, double period_s);
 
-  /// Starts at `pose` with P_pose = diag(0.01², 0.01², 0.05²) (MATH.md §7 "otherwise"), biases 0
-  /// with their prior P_bias = diag(bias_prior²) (MATH.md §7.1 "P₀"; 0 for kPose), at time t_s;
-  /// clears the ring and the rejection streak. Until a first fix arrives
-  /// `initialized_from_fix()` is false; the first fix sets x̂_pose = z, P_pose = R_v.
+  /// Starts at `pose` with P_pose = diag(0.01², 0.01², 0.05²) (MATH.md §7
+  /// "otherwise"), biases 0 with their prior P_bias = diag(bias_prior²) (MATH.md
+  /// §7.1 "P₀"; 0 for kPose), at time t_s; clears the ring and the rejection
+  /// streak. Until a first fix arrives `initialized_from_fix()` is false; the
+  /// first fix sets x̂_pose = z, P_pose = R_v.
   void Reset(const Pose2& pose, double t_s);
 
   /// One control tick ending at t_s with the tick's nominal wheel distances d_L, d_R [m]
@@ -85,8 +86,9 @@ class Ekf {
   /// non-finite distance as 0 m; both are counted in counters().nonfinite_odometry.
   void Predict(double t_s, const WheelPair<double>& wheel_distance_m);
 
-  /// Fuses a fix captured at fix.t_s ≤ the last Predict time, latency-compensated (MATH.md §7.1
-  /// "Latency"): for t_c in (t_{j−1}, t_j], predicts from ring entry j−1 with the fraction
+  /// Fuses a fix captured at fix.t_s ≤ the last Predict time, latency-compensated
+  /// (MATH.md §7.1 "Latency"): for t_c in (t_{j−1}, t_j], predicts from ring
+  /// entry j−1 with the fraction
   /// α = (t_c − t_{j−1})/(t_j − t_{j−1}) of tick j's input, input noise and process noise,
   /// gates and updates there, predicts the remaining 1 − α, then re-predicts ticks j+1 … now
   /// from their stored inputs, overwriting the ring. A fix within 1 ns of a tick is fused at
@@ -123,7 +125,8 @@ class Ekf {
   int history_capacity() const { return static_cast<int>(ring_.size()); }
   EkfModel model() const { return params_.model; }
 
-  /// NEES of a true pose: eᵀ P_pose⁻¹ e with e = truth − x̂ (heading wrapped). MATH.md §7 "NEES".
+  /// NEES of a true pose: eᵀ P_pose⁻¹ e with e = truth − x̂ (heading wrapped).
+  /// MATH.md §7 "NEES".
   double Nees(const Pose2& truth) const;
 
   // ---- The prediction model as pure functions (MATH.md §7.1 "Prediction") ----

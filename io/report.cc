@@ -1100,7 +1100,8 @@ std::string RenderReport(const LogTable& log, const nlohmann::ordered_json* summ
             theta_colour[i], 1.3);
       }
       figures.push_back({"fig-theta", "Adapted parameters θ̂₁…θ̂₄",
-                         "of the MRAC (MATH.md §5), each divided by its first value; the legend "
+                         "of the MRAC (MATH.md §5), each divided by its first value; the "
+                         "legend "
                          "gives the first and the final raw values.",
                          TimePlot("plot-theta", "adapted parameters", axis, theta_series,
                                   "θ̂ / θ̂(start)")});

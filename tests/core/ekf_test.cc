@@ -459,7 +459,8 @@ TEST(EkfTest, PredictedCovarianceIsTheDenseProduct) {
 }
 
 TEST(EkfTest, PoseModelIsTheBiasModelAtZeroBias) {
-  // MATH.md §7.1 reduces to §7 at a = g = 0: the same f, A and W·J_u (J_u = [[½, ½], [−1/L, 1/L]]).
+  // MATH.md §7.1 reduces to §7 at a = g = 0: the same f, A and W·J_u
+  // (J_u = [[½, ½], [−1/L, 1/L]]).
   const Eigen::Vector3d p(0.4, -1.1, 2.5);
   Vector6 x = Vector6::Zero();
   x.head<3>() = p;
