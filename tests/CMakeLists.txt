@@ -18,3 +18,10 @@ add_test(NAME CliTest COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/cli_test.sh $<TAR
 add_test(NAME DevScriptParses COMMAND bash -n ${CMAKE_SOURCE_DIR}/dev)
 add_test(NAME BenchResultsTest COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench_results_test.sh)
 add_test(NAME ResultsTest COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/results_test.sh $<TARGET_FILE:diffctl>)
+# The repository's own text (tests/docs/docs_test.py): no project-management words in what
+# users read or run, every cited path and link present; the self-test plants each kind of fault.
+add_test(NAME DocsWords COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/docs_test.py words
+                                --bin $<TARGET_FILE:diffctl>)
+add_test(NAME DocsCitations COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/docs_test.py citations
+                                    --bin $<TARGET_FILE:diffctl>)
+add_test(NAME DocsTestSelfTest COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/docs_test.py selftest)
