@@ -1,4 +1,4 @@
-// Cost of the EKF per control tick (MATH.md §7.1 "Cost"): the bias model's
+// Cost of the EKF per control tick (docs/math.md §7.1 "Cost"): the bias model's
 // prediction, the prediction plus an on-time fix, and the prediction plus a
 // fix fused 5 ticks late (latency compensation re-predicts the ring).
 #include <benchmark/benchmark.h>

@@ -1,5 +1,5 @@
-// Cost of the kinematic outer loop per control tick: pose error (MATH.md §2),
-// the tracking law and the wheel-speed saturation (MATH.md §9).
+// Cost of the kinematic outer loop per control tick: pose error (docs/math.md §2),
+// the tracking law and the wheel-speed saturation (docs/math.md §9).
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -45,7 +45,7 @@ void BM_TrackingLaw(benchmark::State& state) {
   limits.saturation =
       state.range(0) == 0 ? WheelSaturation::kKeepTurnRate : WheelSaturation::kKeepCurvature;
   const DriveGeometry geometry = RobotParams{}.geometry();
-  const TrackingGains gains;  // MATH.md §2 defaults: K_x 1, K_y 36, K_h 2.4
+  const TrackingGains gains;  // docs/math.md §2 defaults: K_x 1, K_y 36, K_h 2.4
   std::size_t i = 0;
   for (auto _ : state) {
     const LawInput& in = inputs[i++ & (kInputs - 1)];

@@ -1,6 +1,6 @@
-// Cost of the inner loop per control tick: one MRAC step (MATH.md §5, §10
+// Cost of the inner loop per control tick: one MRAC step (docs/math.md §5, §10
 // P3–P7, including eq. 17 inverted and the duty map) and the duty map alone
-// (MATH.md §4).
+// (docs/math.md §4).
 #include <benchmark/benchmark.h>
 
 #include <array>
@@ -39,7 +39,7 @@ std::array<MracInput, kInputs> MakeInputs() {
 
 void BM_MracStep(benchmark::State& state) {
   const std::array<MracInput, kInputs> inputs = MakeInputs();
-  Params params;  // MATH.md §4/§5 defaults
+  Params params;  // docs/math.md §4/§5 defaults
   const MracParams p = MakeMracParams(params.robot, params.motor, params.limits, params.controller);
   MracState s = MakeMracState(p, 0.0, 0.0);
   std::size_t i = 0;

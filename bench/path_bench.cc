@@ -62,7 +62,7 @@ void BM_SplineFit(benchmark::State& state) {
 }
 BENCHMARK(BM_SplineFit)->Arg(300)->Arg(10000);
 
-// The speed limits of robot R0 (MATH.md §10) at 0.5 m/s.
+// The speed limits of robot R0 (docs/math.md §10) at 0.5 m/s.
 PathSpeedLimits R0Limits() {
   return {.v_mps = 0.5,
           .accel_mps2 = 4.0,

@@ -154,7 +154,7 @@ KeySpec MakeKey(Access, std::string_view field, Row row) {
 
 std::vector<KeySpec> BuildSchema() {
   std::vector<KeySpec> k;
-  // robot: MATH.md §4 "Robot defaults".
+  // robot: docs/math.md §4 "Robot defaults".
   k.push_back(MakeKey(DIFFCTL_FIELD(params.robot.mass_kg),
                       {"robot.mass", "kg", OpenClosed(0, 1000), "mass m of the robot"}));
   k.push_back(MakeKey(
@@ -175,7 +175,7 @@ std::vector<KeySpec> BuildSchema() {
       DIFFCTL_FIELD(params.robot.angular_damping_Nms),
       {"robot.angular_damping", "N·m·s", Closed(0, 1e3), "angular damping d_ω of the body"}));
 
-  // motor: MATH.md §4 "Motor defaults".
+  // motor: docs/math.md §4 "Motor defaults".
   k.push_back(MakeKey(
       DIFFCTL_FIELD(params.motor.supply_voltage_V),
       {"motor.supply_voltage", "V", OpenClosed(0, 1000), "H-bridge supply V_s (100 % duty)"}));
@@ -209,7 +209,7 @@ std::vector<KeySpec> BuildSchema() {
       DIFFCTL_FIELD(params.motor.coulomb_friction_Nm),
       {"motor.coulomb_friction", "N·m", Closed(0, 100), "Coulomb friction τ_c at the wheel"}));
 
-  // encoder: MATH.md §6.
+  // encoder: docs/math.md §6.
   k.push_back(MakeKey(DIFFCTL_FIELD(params.encoder.pulses_per_rev),
                       {"encoder.pulses_per_rev", "1/motor turn", Closed(1, 1e7),
                        "encoder pulses per motor revolution, before quadrature"}));
@@ -220,7 +220,7 @@ std::vector<KeySpec> BuildSchema() {
                                                                  {},
                                                                  {1, 2, 4}}));
 
-  // limits: MATH.md §2 clamps, §9 wheel saturation.
+  // limits: docs/math.md §2 clamps, §9 wheel saturation.
   k.push_back(
       MakeKey(DIFFCTL_FIELD(params.limits.v_max_mps),
               {"limits.v_max", "m/s", OpenClosed(0, 100), "|v| limit of commands and of the law"}));
@@ -240,17 +240,17 @@ std::vector<KeySpec> BuildSchema() {
                       {"limits.saturation",
                        "",
                        {},
-                       "what survives wheel-speed saturation (MATH.md §9)",
+                       "what survives wheel-speed saturation (docs/math.md §9)",
                        {"keep_turn_rate", "keep_curvature"}}));
 
-  // controller: MATH.md §2 (outer law), §5 (MRAC).
+  // controller: docs/math.md §2 (outer law), §5 (MRAC).
   k.push_back(MakeKey(DIFFCTL_FIELD(params.controller.period_s),
                       {"controller.period", "s", Closed(1e-4, 1), "control period T_c"}));
   k.push_back(
       MakeKey(DIFFCTL_FIELD(params.controller.law), {"controller.law",
                                                      "",
                                                      {},
-                                                     "form of the tracking law (MATH.md §2)",
+                                                     "form of the tracking law (docs/math.md §2)",
                                                      {"chapter", "kanayama", "pure_pursuit"}}));
   k.push_back(
       MakeKey(DIFFCTL_FIELD(params.controller.gains),
@@ -319,7 +319,7 @@ std::vector<KeySpec> BuildSchema() {
                       {"controller.theta_max", "", OpenClosed(0, 1e9),
                        "upper bounds of θ₁..θ₄; auto: 4 × nominal"}));
 
-  // planner: MATH.md §3, §9, §10 P1-P2.
+  // planner: docs/math.md §3, §9, §10 P1-P2.
   k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.mode),
                       {"planner.mode",
                        "",
@@ -353,7 +353,7 @@ std::vector<KeySpec> BuildSchema() {
                       {"planner.max_trajectory_points", "", Closed(1, 1e6),
                        "capacity of set_trajectory (allocated once)"}));
 
-  // supervisor: MATH.md §3.
+  // supervisor: docs/math.md §3.
   k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.period_s),
                       {"supervisor.period", "s", Closed(1e-4, 10), "supervisor period T_s"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.supervisor.arrival_tolerance_m),
@@ -382,7 +382,7 @@ std::vector<KeySpec> BuildSchema() {
                        "a watched velocity command (from a client) not renewed within this "
                        "stops the robot; 0: off"}));
 
-  // ekf: MATH.md §7, §7.1.
+  // ekf: docs/math.md §7, §7.1.
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.model),
                       {"ekf.model",
                        "",
@@ -404,7 +404,7 @@ std::vector<KeySpec> BuildSchema() {
                       {"ekf.bias_prior", "", Closed(0, 1), "prior σ of a_L, a_R, g"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.ekf.bias_walk),
                       {"ekf.bias_walk", "", Closed(0, 1),
-                       "q_a = q_g, random walk of the biases per 10 ms (MATH.md §7.1)"}));
+                       "q_a = q_g, random walk of the biases per 10 ms (docs/math.md §7.1)"}));
   k.push_back(
       MakeKey(DIFFCTL_FIELD(params.ekf.vision_sigma_xy_m),
               {"ekf.vision_sigma_xy", "m", OpenClosed(0, 10), "camera σ of x and y assumed"}));
@@ -486,7 +486,7 @@ std::vector<KeySpec> BuildSchema() {
                                                    "",
                                                    {},
                                                    "kinematic: ideal unicycle; dynamic: "
-                                                   "MATH.md §4",
+                                                   "docs/math.md §4",
                                                    {"kinematic", "dynamic"}}));
   k.push_back(MakeKey(DIFFCTL_FIELD(plant.mass_scale), {"plant.mass_scale", "", OpenClosed(0, 100),
                                                         "true mass = scale × robot.mass"}));

@@ -9,7 +9,7 @@ WheelPair<double> WheelTorquesFromForceMoment(double F_N, double M_Nm,
                                               const DriveGeometry& geometry) {
   const double R = geometry.wheel_radius_m;
   const double L = geometry.track_width_m;
-  // MATH.md §4 eq. 17 inverted.
+  // docs/math.md §4 eq. 17 inverted.
   const double common = R * F_N / 2.0;
   const double differential = R * M_Nm / L;
   return {.left = common - differential, .right = common + differential};
@@ -19,7 +19,7 @@ ForceMoment ForceMomentFromWheelTorques(const WheelPair<double>& torque_Nm,
                                         const DriveGeometry& geometry) {
   const double R = geometry.wheel_radius_m;
   const double L = geometry.track_width_m;
-  // MATH.md §4 reduced form: F = (τ_L+τ_R)/R, M = L(τ_R−τ_L)/(2R).
+  // docs/math.md §4 reduced form: F = (τ_L+τ_R)/R, M = L(τ_R−τ_L)/(2R).
   return {.force_N = (torque_Nm.left + torque_Nm.right) / R,
           .moment_Nm = L * (torque_Nm.right - torque_Nm.left) / (2.0 * R)};
 }

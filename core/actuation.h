@@ -1,5 +1,5 @@
 // Force/moment ↔ wheel torques and the torque → duty map with its
-// proportional clamp. MATH.md §4 (eq. 17 inverted, eq. 18–24, "Clamp").
+// proportional clamp. docs/math.md §4 (eq. 17 inverted, eq. 18–24, "Clamp").
 #pragma once
 
 #include "core/kinematics.h"
@@ -14,18 +14,18 @@ struct ForceMoment {
   double moment_Nm = 0.0;  // M [N·m], CCW positive
 };
 
-/// Eq. 17 inverted (MATH.md §4): τ_R = RF/2 + RM/L, τ_L = RF/2 − RM/L [N·m at the wheel].
+/// Eq. 17 inverted (docs/math.md §4): τ_R = RF/2 + RM/L, τ_L = RF/2 − RM/L [N·m at the wheel].
 WheelPair<double> WheelTorquesFromForceMoment(double F_N, double M_Nm,
                                               const DriveGeometry& geometry);
 
-/// The inverse (MATH.md §4 reduced form): F = (τ_L + τ_R)/R, M = L(τ_R − τ_L)/(2R).
+/// The inverse (docs/math.md §4 reduced form): F = (τ_L + τ_R)/R, M = L(τ_R − τ_L)/(2R).
 ForceMoment ForceMomentFromWheelTorques(const WheelPair<double>& torque_Nm,
                                         const DriveGeometry& geometry);
 
-/// Driver gain k_ap = 100/I_max [%/A] (MATH.md §4: 250 %/A for I_max = 0.4 A).
+/// Driver gain k_ap = 100/I_max [%/A] (docs/math.md §4: 250 %/A for I_max = 0.4 A).
 double DutyPerAmp(const MotorParams& motor);
 
-/// Combined map DtC = k_ap·k_i·τ_w/(Nη) [%/(N·m) at the wheel] (MATH.md eq. 18–24:
+/// Combined map DtC = k_ap·k_i·τ_w/(Nη) [%/(N·m) at the wheel] (docs/math.md eq. 18–24:
 /// τ_m = τ_w/(Nη), I = k_i τ_m, DtC = k_ap I). 32 817 %/(N·m) for the defaults.
 double DutyPerWheelTorque(const MotorParams& motor);
 
@@ -42,7 +42,7 @@ struct DutyCommand {
 
 /// Torque → duty per wheel (DutyPerWheelTorque), then the proportional clamp:
 /// if max_j |DtC_j| > 100 both duties are scaled by 100/max, which keeps F:M,
-/// and the tick is flagged saturated (MATH.md §4 "Clamp"). A non-finite input
+/// and the tick is flagged saturated (docs/math.md §4 "Clamp"). A non-finite input
 /// (or map gain) gives duty 0 on both wheels with `fault` (and `saturated`)
 /// set. Never throws, never allocates.
 DutyCommand DutiesFromWheelTorques(const WheelPair<double>& torque_Nm, const MotorParams& motor);

@@ -161,7 +161,7 @@ bool ValidateCommand(const Command& c, const Params& params, Message* why) {
   char prefix[32];
   switch (c.type) {
     case CommandType::kSetVelocity:
-      // The angle may take any finite value: the planner wraps it (MATH.md §1).
+      // The angle may take any finite value: the planner wraps it (docs/math.md §1).
       return check.Symmetric("v", c.v_mps, limits.v_max_mps, "m/s", "limits.v_max") &&
              check.Finite("angle", c.angle_rad) &&
              (!c.has_w ||
@@ -185,7 +185,7 @@ bool ValidateCommand(const Command& c, const Params& params, Message* why) {
           !check.PositiveSpeed(c.v_mps, limits.v_max_mps)) {
         return false;
       }
-      // Positions only: a path point's heading and tolerance are not used (MATH.md §9).
+      // Positions only: a path point's heading and tolerance are not used (docs/math.md §9).
       for (std::size_t i = 0; i < c.points.size(); ++i) {
         // The message (and its formatting) only for a point that fails.
         if (!InsideField(c.points[i], field) &&

@@ -177,7 +177,7 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
     planner_.Observe(r.error, estimate);
   }
   // Steps 6–7: the MRAC turns (v_d, ω_d) into F and M, wheel torques and
-  // clamped duties (MATH.md §4, §5, §10 P3–P7). Adaptation freezes on
+  // clamped duties (docs/math.md §4, §5, §10 P3–P7). Adaptation freezes on
   // saturated cycles, during halt and while the reference is at rest.
   const bool halted = !r.reference.track;
   MracInput mi;
@@ -190,7 +190,7 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   mi.a_ref = halted ? 0.0 : 0.5 * (r.reference.accel.v + prev_accel_.v);
   mi.alpha_ref = halted ? 0.0 : 0.5 * (r.reference.accel.w + prev_accel_.w);
   prev_accel_ = halted ? Twist2{} : r.reference.accel;
-  // The encoders' speeds with the filter's calibration (MATH.md §7.1: true
+  // The encoders' speeds with the filter's calibration (docs/math.md §7.1: true
   // d_j = (1 + a_j) d_j, L_true = L/(1 + g)): with a wheel a little off, the
   // nominal geometry reads a turn rate the robot does not have, and the
   // outer law pays it with a standing lateral error ω_bias/(K_y v_r).
@@ -221,7 +221,7 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
     if (mo.adapted) ++counters_.adapted_cycles;
   }
   // halt: the desired velocities are zero; once the robot and its reference
-  // model are at rest the duty is zero too (MATH.md §3).
+  // model are at rest the duty is zero too (docs/math.md §3).
   constexpr double kAtRest_mps = 1e-3, kAtRest_radps = 1e-2;
   if (halted && std::abs(motion.twist.v) < kAtRest_mps && std::abs(motion.twist.w) < kAtRest_radps &&
       std::abs(mrac_.v_m) < kAtRest_mps && std::abs(mrac_.w_m) < kAtRest_radps) {

@@ -48,7 +48,7 @@ struct CycleRecord {
   Pose2 estimate;
   std::array<double, 6> covariance{};  // p_xx, p_xy, p_xh, p_yy, p_yh, p_hh of the estimate
   bool has_covariance = false;
-  std::array<double, 3> bias{};  // a_L, a_R, g (MATH.md §7.1)
+  std::array<double, 3> bias{};  // a_L, a_R, g (docs/math.md §7.1)
   bool has_bias = false;         // ekf.model: bias
   Twist2 measured;               // (v, ω) from the encoders over the last interval
   int fixes_fused = 0;           // camera fixes accepted (or re-initialising) this cycle
@@ -57,9 +57,9 @@ struct CycleRecord {
   Reference reference;
   PoseError error;
   Twist2 desired;               // (v_d, ω_d) after clamps and wheel saturation
-  WheelPair<double> torque_Nm;  // τ_L, τ_R from the MRAC's F and M (MATH.md §4 eq. 17)
+  WheelPair<double> torque_Nm;  // τ_L, τ_R from the MRAC's F and M (docs/math.md §4 eq. 17)
   WheelPair<double> duty_pct;   // duties after the proportional clamp, [-100, 100]
-  MracTheta theta{};            // θ̂₁..θ̂₄ (MATH.md §5)
+  MracTheta theta{};            // θ̂₁..θ̂₄ (docs/math.md §5)
   bool duty_saturated = false;  // the duty clamp was active
   bool adapted = false;         // θ̂ was updated this cycle
   MotionMode mode = MotionMode::kIdle;

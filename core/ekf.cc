@@ -15,9 +15,9 @@ using Matrix32 = Ekf::Matrix32;
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
-constexpr double kNoiseTick_s = 0.01;  // q's are stated per 10 ms (MATH.md §7.1)
+constexpr double kNoiseTick_s = 0.01;  // q's are stated per 10 ms (docs/math.md §7.1)
 constexpr double kTimeMatch_s = 1e-9;  // a fix this close to a tick is fused at the tick
-constexpr double kPosePrior[3] = {0.01, 0.01, 0.05};  // MATH.md §7 P₀ σ's [m, m, rad]
+constexpr double kPosePrior[3] = {0.01, 0.01, 0.05};  // docs/math.md §7 P₀ σ's [m, m, rad]
 
 /// The model evaluated at (X, d): the predicted state and the Jacobian blocks.
 struct Linearization {
@@ -27,7 +27,7 @@ struct Linearization {
   Matrix32 w_ju;  // W·J_u = ∂pose'/∂(d_L, d_R)
 };
 
-/// MATH.md §7.1 "Prediction" (with a = g = 0 it is §7 / eq. 28).
+/// docs/math.md §7.1 "Prediction" (with a = g = 0 it is §7 / eq. 28).
 Linearization Linearize(const Vector6& x, double d_l, double d_r, const DriveGeometry& geometry) {
   const double inv_track = 1.0 / geometry.track_width_m;
   const double scale_l = 1.0 + x(3), scale_r = 1.0 + x(4), turn = 1.0 + x(5);
@@ -221,7 +221,7 @@ void Ekf::Propagate(const Entry& in, double d_l, double d_r, double tick_s, doub
   Matrix3d p_pp_next = g * sigma_u.asDiagonal() * g.transpose();
   p_pp_next.diagonal().array() += q_pose;
   if (params_.model == EkfModel::kBias) {
-    // Block form of F P Fᵀ with F = [[A, B], [0, I]] (MATH.md §7.1 "Cost"):
+    // Block form of F P Fᵀ with F = [[A, B], [0, I]] (docs/math.md §7.1 "Cost"):
     //   P⁻_pb = A P_pb + B P_bb,  P⁻_pp = (A P_pp + B P_bp) Aᵀ + P⁻_pb Bᵀ,  P⁻_bb = P_bb + Q_bias.
     const Matrix3d p_pb = in.p.topRightCorner<3, 3>();
     const Matrix3d p_bb = in.p.bottomRightCorner<3, 3>();
@@ -237,7 +237,7 @@ void Ekf::Propagate(const Entry& in, double d_l, double d_r, double tick_s, doub
     out->p.bottomRightCorner<3, 3>().diagonal().array() +=
         params_.bias_walk * params_.bias_walk * walk;
   } else {
-    // MATH.md §7: P⁻ = A P Aᵀ + W J_u Σ_u J_uᵀ Wᵀ (+ Q₀); the bias blocks stay 0.
+    // docs/math.md §7: P⁻ = A P Aᵀ + W J_u Σ_u J_uᵀ Wᵀ (+ Q₀); the bias blocks stay 0.
     p_pp_next += times_at(a_times(p_pp));
     out->p.topRightCorner<3, 3>().setZero();
     out->p.bottomLeftCorner<3, 3>().setZero();
@@ -278,7 +278,7 @@ int Ekf::Index(int age) const {
 
 FixOutcome Ekf::Correct(const Vector3d& z, Entry* e) {
   auto reinitialize = [&] {
-    // x̂_pose = z, P_pose = R_v, pose-bias cross terms 0, biases kept (MATH.md §7.1).
+    // x̂_pose = z, P_pose = R_v, pose-bias cross terms 0, biases kept (docs/math.md §7.1).
     e->x.head<3>() = z;
     e->x(2) = WrapAngle(z(2));
     e->p.topLeftCorner<3, 3>() = vision_var_.asDiagonal();
@@ -287,13 +287,13 @@ FixOutcome Ekf::Correct(const Vector3d& z, Entry* e) {
     rejection_streak_ = 0;
   };
   if (!initialized_from_fix_) {
-    // MATH.md §7 "Initialisation": from the first fix, ungated.
+    // docs/math.md §7 "Initialisation": from the first fix, ungated.
     reinitialize();
     initialized_from_fix_ = true;
     ++counters_.accepted;
     return FixOutcome::kInitialized;
   }
-  // Innovation ν = z − x̂⁻ (heading wrapped), S = P_pose + R_v, d² = νᵀS⁻¹ν (MATH.md §7).
+  // Innovation ν = z − x̂⁻ (heading wrapped), S = P_pose + R_v, d² = νᵀS⁻¹ν (docs/math.md §7).
   Vector3d nu = z - e->x.head<3>();
   nu(2) = WrapAngle(nu(2));
   Matrix3d s = e->p.topLeftCorner<3, 3>();
@@ -314,7 +314,7 @@ FixOutcome Ekf::Correct(const Vector3d& z, Entry* e) {
     return FixOutcome::kRejected;
   }
   rejection_streak_ = 0;
-  // K = P Hᵀ S⁻¹ with H = [I₃ 0]: P Hᵀ is P's first three columns (MATH.md §7.1 "Update").
+  // K = P Hᵀ S⁻¹ with H = [I₃ 0]: P Hᵀ is P's first three columns (docs/math.md §7.1 "Update").
   const Eigen::Matrix<double, 6, 3> k = e->p.leftCols<3>() * s_inv;
   e->x.noalias() += k * nu;
   e->x(2) = WrapAngle(e->x(2));
@@ -331,7 +331,7 @@ FixOutcome Ekf::Correct(const Vector3d& z, Entry* e) {
 }
 
 void Ekf::Repredict(int from_age) {
-  // Ticks after the corrected one, replayed from their stored inputs (MATH.md §7.1 "Latency").
+  // Ticks after the corrected one, replayed from their stored inputs (docs/math.md §7.1 "Latency").
   for (int age = from_age - 1; age >= 0; --age) {
     const Entry& prev = ring_[Index(age + 1)];
     Entry& cur = ring_[Index(age)];

@@ -1,8 +1,8 @@
 // Extended Kalman filter fusing wheel odometry with camera pose fixes:
-// the bias-augmented 6-state filter (default, MATH.md §7.1) or the 3-state
-// pose filter (`ekf.model: pose`, MATH.md §7), with a Mahalanobis gate,
+// the bias-augmented 6-state filter (default, docs/math.md §7.1) or the 3-state
+// pose filter (`ekf.model: pose`, docs/math.md §7), with a Mahalanobis gate,
 // re-initialisation after a kidnap and latency-compensated fusion of fixes
-// stamped with their capture time (MATH.md §7.1 "Latency", §9).
+// stamped with their capture time (docs/math.md §7.1 "Latency", §9).
 //
 // Real time: every buffer (the history ring) is allocated in the
 // constructor; Predict and Fuse never allocate, never throw and do no I/O.
@@ -29,7 +29,7 @@ struct PoseFix {
 /// What Fuse did with a fix.
 enum class FixOutcome : std::uint8_t {
   kAccepted,       // inside the gate, fused
-  kInitialized,    // the first fix: x̂_pose = z, P_pose = R_v (MATH.md §7 "Initialisation")
+  kInitialized,    // the first fix: x̂_pose = z, P_pose = R_v (docs/math.md §7 "Initialisation")
   kRejected,       // outside the gate: Kalman bypass, state unchanged
   kReinitialized,  // the n-th consecutive rejection: pose block re-initialised from z
   kTooOld,         // captured before the oldest entry of the history ring: ignored
@@ -53,10 +53,10 @@ struct EkfCounters {
 double ChiSquare3Cdf(double x);
 
 /// The p-quantile of χ²₃ by bisection on ChiSquare3Cdf to ~1e-12 (p in (0, 1)).
-/// χ²₃(0.999) = 16.266, χ²₃(0.99) = 11.345 (MATH.md §7 "Gate").
+/// χ²₃(0.999) = 16.266, χ²₃(0.99) = 11.345 (docs/math.md §7 "Gate").
 double ChiSquare3Quantile(double p);
 
-/// The EKF. State X = (x, y, h, a_L, a_R, g) (MATH.md §7.1 "State"); with
+/// The EKF. State X = (x, y, h, a_L, a_R, g) (docs/math.md §7.1 "State"); with
 /// EkfModel::kPose the biases stay exactly 0 with zero covariance, which makes
 /// the pose block the 3-state filter of §7.
 class Ekf {
@@ -72,22 +72,22 @@ class Ekf {
   /// sigmas, negative noise terms, gate_probability outside (0, 1) or a ring over 1e6 entries.
   Ekf(const EkfParams& params, const DriveGeometry& geometry, double period_s);
 
-  /// Starts at `pose` with P_pose = diag(0.01², 0.01², 0.05²) (MATH.md §7
-  /// "otherwise"), biases 0 with their prior P_bias = diag(bias_prior²) (MATH.md
+  /// Starts at `pose` with P_pose = diag(0.01², 0.01², 0.05²) (docs/math.md §7
+  /// "otherwise"), biases 0 with their prior P_bias = diag(bias_prior²) (docs/math.md
   /// §7.1 "P₀"; 0 for kPose), at time t_s; clears the ring and the rejection
   /// streak. Until a first fix arrives `initialized_from_fix()` is false; the
   /// first fix sets x̂_pose = z, P_pose = R_v.
   void Reset(const Pose2& pose, double t_s);
 
   /// One control tick ending at t_s with the tick's nominal wheel distances d_L, d_R [m]
-  /// (MATH.md §6: d_j = R Δφ_j): X̂⁻ = f(X̂, d), P⁻ = F P Fᵀ + G Σ_u Gᵀ + Q (MATH.md §7.1
+  /// (docs/math.md §6: d_j = R Δφ_j): X̂⁻ = f(X̂, d), P⁻ = F P Fᵀ + G Σ_u Gᵀ + Q (docs/math.md §7.1
   /// "Prediction"; §7 for kPose), stored as the ring's newest entry. T = t_s − last time
   /// (0 if t_s is earlier: time never runs backwards). A non-finite t_s counts as T = 0, a
   /// non-finite distance as 0 m; both are counted in counters().nonfinite_odometry.
   void Predict(double t_s, const WheelPair<double>& wheel_distance_m);
 
   /// Fuses a fix captured at fix.t_s ≤ the last Predict time, latency-compensated
-  /// (MATH.md §7.1 "Latency"): for t_c in (t_{j−1}, t_j], predicts from ring
+  /// (docs/math.md §7.1 "Latency"): for t_c in (t_{j−1}, t_j], predicts from ring
   /// entry j−1 with the fraction
   /// α = (t_c − t_{j−1})/(t_j − t_{j−1}) of tick j's input, input noise and process noise,
   /// gates and updates there, predicts the remaining 1 − α, then re-predicts ticks j+1 … now
@@ -126,10 +126,10 @@ class Ekf {
   EkfModel model() const { return params_.model; }
 
   /// NEES of a true pose: eᵀ P_pose⁻¹ e with e = truth − x̂ (heading wrapped).
-  /// MATH.md §7 "NEES".
+  /// docs/math.md §7 "NEES".
   double Nees(const Pose2& truth) const;
 
-  // ---- The prediction model as pure functions (MATH.md §7.1 "Prediction") ----
+  // ---- The prediction model as pure functions (docs/math.md §7.1 "Prediction") ----
 
   /// f(X, d): d̃_j = (1 + a_j) d_j, Δd = (d̃_L + d̃_R)/2, Δh = (1 + g)(d̃_R − d̃_L)/L,
   /// φ = h + Δh/2, x += Δd cos φ, y += Δd sin φ, h = wrap(h + Δh); biases unchanged.
@@ -144,16 +144,16 @@ class Ekf {
   /// J_u = [[(1 + a_L)/2, (1 + a_R)/2], [−(1 + g)(1 + a_L)/L, (1 + g)(1 + a_R)/L]].
   static Matrix62 JacobianInput(const Vector6& x, double d_left_m, double d_right_m,
                                 const DriveGeometry& geometry);
-  /// The 3-state model of MATH.md §7 (eq. 28, midpoint rule): f with a = g = 0.
+  /// The 3-state model of docs/math.md §7 (eq. 28, midpoint rule): f with a = g = 0.
   static Eigen::Vector3d PredictPose(const Eigen::Vector3d& pose, double d_left_m, double d_right_m,
                                      const DriveGeometry& geometry);
-  /// A = ∂f/∂(x, y, h) of the 3-state model (MATH.md §7).
+  /// A = ∂f/∂(x, y, h) of the 3-state model (docs/math.md §7).
   static Eigen::Matrix3d JacobianPoseState(const Eigen::Vector3d& pose, double d_left_m,
                                            double d_right_m, const DriveGeometry& geometry);
-  /// W·J_u = ∂f/∂(d_L, d_R) of the 3-state model, J_u = [[½, ½], [−1/L, 1/L]] (MATH.md §7).
+  /// W·J_u = ∂f/∂(d_L, d_R) of the 3-state model, J_u = [[½, ½], [−1/L, 1/L]] (docs/math.md §7).
   static Matrix32 JacobianPoseInput(const Eigen::Vector3d& pose, double d_left_m, double d_right_m,
                                     const DriveGeometry& geometry);
-  /// Σ_u diagonal: k_s² d_j² + k_d |d_j| + σ₀² per wheel [m²] (MATH.md §7.1).
+  /// Σ_u diagonal: k_s² d_j² + k_d |d_j| + σ₀² per wheel [m²] (docs/math.md §7.1).
   static Eigen::Vector2d InputVariance(const EkfParams& params, double d_left_m, double d_right_m);
 
  private:

@@ -64,7 +64,7 @@ GainDesign DesignGains(const Params& p, const GainContext& context) {
   s.v_min_mps = c.schedule_speed_min_mps.value_or(std::max(0.05, 0.5 * p.planner.speed_mps));
   d.design_speed_mps = p.planner.speed_mps;
 
-  // What the motors allow (MATH.md §4), and what the limits allow of it.
+  // What the motors allow (docs/math.md §4), and what the limits allow of it.
   const MotorParams& m = p.motor;
   const RobotParams& r = p.robot;
   const MracTheta theta = MracThetaFromModel(r, m);
@@ -88,7 +88,7 @@ GainDesign DesignGains(const Params& p, const GainContext& context) {
   // ζ and ω_n.
   const bool inner = !context.ideal_actuation;
   d.auto_damping = !c.damping.has_value();
-  // ζ = 1 on either plant. MATH.md §10 P9 has 0.9 on the ideal plant; here
+  // ζ = 1 on either plant. docs/math.md §10 P9 has 0.9 on the ideal plant; here
   // that overshoots the 10 cm / 0.3 rad step by 2.4 mm (the turn-rate clamp
   // adds to the linear 0.2 mm), ζ = 1 settles as fast without (docs/tuning.md).
   s.zeta = c.damping.value_or(1.0);
@@ -155,7 +155,7 @@ GainDesign DesignGains(const Params& p, const GainContext& context) {
   }
   if (a_r > p.limits.accel_max_mps2 / 1.2 + 1e-12 || alpha_r > p.limits.angular_accel_max_radps2 / 1.2 + 1e-12) {
     d.notes.push_back(
-        "the planner's ramps leave less than the 1.2× headroom MATH.md §10 P1 asks of the "
+        "the planner's ramps leave less than the 1.2× headroom docs/math.md §10 P1 asks of the "
         "reference model's limits");
   }
   return d;

@@ -1,11 +1,11 @@
 // Gain design for the outer (kinematic) law: gains from a bandwidth and a
 // damping, scheduled with the reference speed, and the automatic choice of the
-// bandwidth from what the robot can do. Derivation: docs/tuning.md; MATH.md §2
+// bandwidth from what the robot can do. Derivation: docs/tuning.md; docs/math.md §2
 // (linearisation), §10 P9 (the rule for `auto`).
 //
 // Under `controller.gains: bandwidth` the linearised lateral error obeys
 //   ÿ_e + 2ζω_n ẏ_e + ω_n² y_e = 0   at every reference speed,
-// which needs (chapter form, MATH.md §2: s² + K_h s + K_y v_r² = 0)
+// which needs (chapter form, docs/math.md §2: s² + K_h s + K_y v_r² = 0)
 //   K_y = ω_n² / max(|v_r|, v_min)²,   K_h = 2ζω_n,   K_x = longitudinal bandwidth,
 // recomputed every cycle (GainsAt; no allocation, no throw). In the Kanayama
 // form K_θ = 2ζω_n / max(|v_r|, v_min) instead of K_h.
@@ -50,7 +50,7 @@ struct BandwidthBound {
   std::string why;     // one line: the rule with its numbers
 };
 
-/// What the motors and limits allow (from the motor model, MATH.md §4).
+/// What the motors and limits allow (from the motor model, docs/math.md §4).
 struct Capability {
   double stall_torque_Nm = 0;       // per wheel, η N k_M min(V_s/R_a, I_max)
   double no_load_wheel_radps = 0;   // V_s / (k_E N)
@@ -94,7 +94,7 @@ struct GainDesign {
 
 /// Designs the gains for `params` in `context`: under kBandwidth the
 /// configured ω_n, ζ, K_x or, for each that is auto (nullopt),
-///   ζ   = 1 (MATH.md §10 P9 has 0.9 on an ideal plant; docs/tuning.md says
+///   ζ   = 1 (docs/math.md §10 P9 has 0.9 on an ideal plant; docs/tuning.md says
 ///         why diffctl keeps 1 there too);
 ///   ω_n = the smallest of: a_m/5 (inner loop, time-scale separation; not on
 ///         an ideal plant), 0.12/T_c (the control period), Ω_avail/(2ζ·0.3 rad)

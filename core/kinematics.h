@@ -1,4 +1,4 @@
-// Differential-drive kinematics and exact unicycle integration. MATH.md §1, §2.
+// Differential-drive kinematics and exact unicycle integration. docs/math.md §1, §2.
 #pragma once
 
 #include "core/types.h"
@@ -11,11 +11,11 @@ struct DriveGeometry {
   double track_width_m = 0.07;
 };
 
-/// Forward kinematics: v = R(ω_R + ω_L)/2, ω = R(ω_R − ω_L)/L. MATH.md §1.
+/// Forward kinematics: v = R(ω_R + ω_L)/2, ω = R(ω_R − ω_L)/L. docs/math.md §1.
 /// `wheel_rate` is each wheel's angular speed [rad/s], forward rolling positive.
 Twist2 BodyTwistFromWheels(const DriveGeometry& geometry, const WheelPair<double>& wheel_rate);
 
-/// Inverse kinematics: ω_{R,L} = (v ± ωL/2)/R [rad/s]. MATH.md §1.
+/// Inverse kinematics: ω_{R,L} = (v ± ωL/2)/R [rad/s]. docs/math.md §1.
 WheelPair<double> WheelRatesFromTwist(const DriveGeometry& geometry, const Twist2& twist);
 
 /// Exact integration of ẋ = v cos h, ẏ = v sin h, ḣ = ω over dt with (v, ω)

@@ -24,7 +24,7 @@ MracTheta MracThetaFromModel(const RobotParams& robot, const MotorParams& motor)
   const double R = robot.wheel_radius_m;
   const double L = robot.track_width_m;
   const double N = motor.gear_ratio;
-  // Back-EMF damping per wheel, b_e = ηN²k_M k_E/R_a (MATH.md §4).
+  // Back-EMF damping per wheel, b_e = ηN²k_M k_E/R_a (docs/math.md §4).
   const double b_e = motor.efficiency * N * N * motor.torque_constant_NmpA *
                      motor.back_emf_constant_Vspr / motor.resistance_ohm;
   const double b = b_e + motor.viscous_friction_Nms;
@@ -44,13 +44,13 @@ MracParams MakeMracParams(const RobotParams& robot, const MotorParams& motor,
   p.kv = controller.kv;
   p.kw = controller.kw;
   p.epsilon = controller.epsilon;
-  p.normalisation_time_s = 0.2;  // τ_n, MATH.md §10 P6
+  p.normalisation_time_s = 0.2;  // τ_n, docs/math.md §10 P6
   p.adaptation_filter_s = controller.adaptation_filter_s;
   p.adaptive = controller.adaptive;
   p.theta_nominal = MracThetaFromModel(robot, motor);
   p.geometry = robot.geometry();
   p.motor = motor;
-  // Default box: [0.25, 4]× for the inertias, [0, 4]× for the dampings (MATH.md §5).
+  // Default box: [0.25, 4]× for the inertias, [0, 4]× for the dampings (docs/math.md §5).
   const MracTheta lo_factor{0.25, 0.0, 0.25, 0.0};
   for (int i = 0; i < 4; ++i) {
     p.theta_min[i] =
@@ -121,7 +121,7 @@ MracOutput MracStep(const MracParams& params, MracState* state, const MracInput&
   // Midpoint speeds over the coming interval (P5).
   const double vbar = state->v_m + 0.5 * T * a_v;
   const double wbar = state->w_m + 0.5 * T * a_w;
-  // Control law (MATH.md §5).
+  // Control law (docs/math.md §5).
   const double F = th[0] * a_v + th[1] * vbar - params.kv * e_v;
   const double M = th[2] * a_w + th[3] * wbar - params.kw * e_w;
   const WheelPair<double> tau = WheelTorquesFromForceMoment(F, M, params.geometry);

@@ -1,9 +1,9 @@
 // Inner loop: model-reference adaptive control of the reduced dynamics
-// θ₁*v̇ + θ₂*v = F, θ₃*ω̇ + θ₄*ω = M. MATH.md §5 with the §10 changes P3
+// θ₁*v̇ + θ₂*v = F, θ₃*ω̇ + θ₄*ω = M. docs/math.md §5 with the §10 changes P3
 // (acceleration feed-forward), P4 (like-with-like errors), P5 (midpoint
 // damping), P6 (normalised adaptation), P7 (freezing); P8 gains come in
 // through ControllerParams. The wheel torques and duties come from
-// core/actuation.h (MATH.md §4).
+// core/actuation.h (docs/math.md §4).
 //
 // One control cycle is one call of MracStep(params, &state, input): it reads
 // the kinematic law's command (v_c, ω_c), the reference's one-tick-ahead
@@ -25,7 +25,7 @@ namespace diffctl {
 /// θ = (θ₁ [kg], θ₂ [N·s/m], θ₃ [kg·m²], θ₄ [N·m·s]).
 using MracTheta = std::array<double, 4>;
 
-/// MATH.md §5 θ* with g = 1, from the model:
+/// docs/math.md §5 θ* with g = 1, from the model:
 ///   θ₁ = m_e = m + 2J_w/R²,            θ₂ = d_v + 2(b_e + b_w)/R²,
 ///   θ₃ = I_e = I + J_w L²/(2R²),       θ₄ = d_ω + (b_e + b_w)L²/(2R²),
 /// with the back-EMF damping b_e = ηN²k_M k_E/R_a per wheel.
@@ -54,7 +54,7 @@ struct MracParams {
 /// `adaptive` from `controller`; A_v, A_ω from `limits` (accel_max,
 /// angular_accel_max); θ nominal from MracThetaFromModel; the box from
 /// theta_min/theta_max or, when nullopt, [0.25, 4]×nominal for θ₁, θ₃ and
-/// [0, 4]×nominal for θ₂, θ₄ (MATH.md §5 "Bounds"); τ_n = 0.2 s (P6).
+/// [0, 4]×nominal for θ₂, θ₄ (docs/math.md §5 "Bounds"); τ_n = 0.2 s (P6).
 /// Throws std::invalid_argument (configuration time only) when a value is not
 /// finite, T_c ≤ 0, a gain or ε is negative, A_v or A_ω ≤ 0, or the box does
 /// not contain the nominal θ.
@@ -118,7 +118,7 @@ struct MracOutput {
   double e_w = 0.0;
 };
 
-/// One control cycle, MATH.md §5 + §10 P3–P7:
+/// One control cycle, docs/math.md §5 + §10 P3–P7:
 ///   a_v = sat(ā_r + a_m(v_c − v_m − ½T ā_r), ±A_v),  a_ω likewise
 ///     (v_c is the law's command for the coming interval, like the planner's
 ///     reference twist, so it is compared with the ghost's own average over
@@ -126,7 +126,7 @@ struct MracOutput {
 ///   e_v = v_enc − ½(v_m,k + v_m,k−1),       e_ω likewise                (P4)
 ///   v̄_m = v_m + ½T a_v,                    ω̄_m likewise                (P5)
 ///   F = θ̂₁a_v + θ̂₂v̄_m − K_v e_v,           M = θ̂₃a_ω + θ̂₄ω̄_m − K_ω e_ω
-///   τ = eq. 17 inverted, duties = DutiesFromWheelTorques (MATH.md §4)
+///   τ = eq. 17 inverted, duties = DutiesFromWheelTorques (docs/math.md §4)
 ///   θ̂ ← Π_box[θ̂ − T ε∘e_f∘φ_f/n], φ = (a_v, v̄_m, a_ω, ω̄_m), e_f and φ_f
 ///     being e and φ through the same first-order low-pass x_f += T/(τ_f + T)·(x − x_f)
 ///     (restarting from zero after a frozen cycle, so nothing of a frozen
@@ -139,7 +139,7 @@ struct MracOutput {
 /// Non-finite inputs: zero output, status kNonFiniteInput, state untouched.
 MracOutput MracStep(const MracParams& params, MracState* state, const MracInput& input);
 
-/// Lyapunov function of MATH.md §5 for tests and diagnostics:
+/// Lyapunov function of docs/math.md §5 for tests and diagnostics:
 ///   W = ½θ₁*e_v² + ½θ₃*e_ω² + Σ_i (θ̂_i − θ_i*)²/(2ε_i)   (terms with ε_i = 0 left out).
 double MracLyapunov(const MracParams& params, const MracTheta& theta_star,
                     const MracTheta& theta_hat, double e_v, double e_w);

@@ -1,4 +1,4 @@
-// Encoder processing and odometry (MATH.md §6): the chapter's "torque
+// Encoder processing and odometry (docs/math.md §6): the chapter's "torque
 // interpreter" (wheel speeds) and "displacement reader" (wheel distances,
 // Δd, Δh), with the corrected signs (errata 18–22), over the measured
 // elapsed time between two readings, not the nominal period.
@@ -12,7 +12,7 @@
 
 namespace diffctl {
 
-/// Counts per wheel turn: CPR_w = pulses_per_rev · quadrature · N (MATH.md §6;
+/// Counts per wheel turn: CPR_w = pulses_per_rev · quadrature · N (docs/math.md §6;
 /// 512 · 4 · 3.71 = 7598.08 for the chapter's robot). A double, never rounded.
 double CountsPerWheelRev(const EncoderParams& encoder, double gear_ratio);
 
@@ -40,7 +40,7 @@ class DisplacementReader {
 
   /// Takes `reading` as the reference for the next Update.
   void Reset(const EncoderReading& reading);
-  /// The motion since the previous reading (MATH.md §6). Counts are
+  /// The motion since the previous reading (docs/math.md §6). Counts are
   /// differenced in int64, so wrap-free for any realistic run.
   WheelMotion Update(const EncoderReading& reading);
 
@@ -50,7 +50,7 @@ class DisplacementReader {
   EncoderReading last_;
 };
 
-/// Midpoint odometry (MATH.md §6, eq. 28): x += Δd cos(h + Δh/2),
+/// Midpoint odometry (docs/math.md §6, eq. 28): x += Δd cos(h + Δh/2),
 /// y += Δd sin(h + Δh/2), h = wrap(h + Δh).
 Pose2 IntegrateOdometry(const Pose2& pose, double dd_m, double dh_rad);
 

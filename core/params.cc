@@ -3,7 +3,7 @@
 namespace diffctl {
 
 PlannerRamps ResolvePlannerRamps(const Params& p) {
-  // MATH.md §10 P1: the planner asks for less than the robot can do, so that
+  // docs/math.md §10 P1: the planner asks for less than the robot can do, so that
   // the reference model (A_v ≥ 1.2 A_r, A_ω ≥ 1.2 α) and the law keep headroom.
   constexpr double kHeadroom = 1.2;
   return {p.planner.accel_mps2.value_or(p.limits.accel_max_mps2 / kHeadroom),

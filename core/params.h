@@ -1,4 +1,4 @@
-// Parameters of the robot and of every controller part, with MATH.md's
+// Parameters of the robot and of every controller part, with docs/math.md's
 // defaults. These are plain values: the config/ layer fills them from YAML and
 // validates ranges (docs/config.md lists every key with unit and range); core/
 // only reads them. `std::nullopt` marks a value derived from the others
@@ -13,7 +13,7 @@
 
 namespace diffctl {
 
-/// The robot body. MATH.md §4 "Robot defaults (assumed)".
+/// The robot body. docs/math.md §4 "Robot defaults (assumed)".
 struct RobotParams {
   double mass_kg = 0.6;               // m
   double inertia_kgm2 = 6e-4;         // I about the axle midpoint
@@ -26,7 +26,7 @@ struct RobotParams {
   DriveGeometry geometry() const { return {wheel_radius_m, track_width_m}; }
 };
 
-/// DC motor + gearbox + H-bridge per wheel. MATH.md §4 "Motor defaults".
+/// DC motor + gearbox + H-bridge per wheel. docs/math.md §4 "Motor defaults".
 struct MotorParams {
   double supply_voltage_V = 12.0;             // V_s
   double gear_ratio = 3.71;                   // N, motor turns per wheel turn
@@ -41,7 +41,7 @@ struct MotorParams {
   double coulomb_friction_Nm = 0.0;           // τ_c at the wheel
 };
 
-/// Quadrature encoder on the motor shaft. MATH.md §6.
+/// Quadrature encoder on the motor shaft. docs/math.md §6.
 struct EncoderParams {
   int pulses_per_rev = 512;  // per motor revolution, before quadrature
   int quadrature = 4;        // edges counted per pulse (1, 2 or 4)
@@ -49,7 +49,7 @@ struct EncoderParams {
 
 enum class WheelSaturation { kKeepTurnRate, kKeepCurvature };
 
-/// What the robot may be asked to do. MATH.md §2 clamps, §9 wheel saturation.
+/// What the robot may be asked to do. docs/math.md §2 clamps, §9 wheel saturation.
 struct LimitsParams {
   double v_max_mps = 0.5;                 // |v_c| ≤ v_max
   double w_max_radps = 6.0;               // |ω_c| ≤ ω_max
@@ -62,7 +62,7 @@ struct LimitsParams {
 enum class TrackingLawForm { kChapter, kKanayama, kPurePursuit };
 enum class GainMode { kManual, kBandwidth };
 
-/// Outer (kinematic) and inner (MRAC) control. MATH.md §2, §5.
+/// Outer (kinematic) and inner (MRAC) control. docs/math.md §2, §5.
 struct ControllerParams {
   double period_s = 0.052;  // T_c
   TrackingLawForm law = TrackingLawForm::kChapter;
@@ -90,7 +90,7 @@ struct ControllerParams {
 
 enum class PlannerMode { kGhost, kChapter };
 
-/// Virtual points and ghost profiles. MATH.md §3, §9, §10 P1–P2.
+/// Virtual points and ghost profiles. docs/math.md §3, §9, §10 P1–P2.
 struct PlannerParams {
   PlannerMode mode = PlannerMode::kGhost;
   double spacing_m = 0.05;                   // Δs between virtual points
@@ -104,7 +104,7 @@ struct PlannerParams {
   int max_trajectory_points = 1000;          // capacity for set_trajectory
 };
 
-/// Distance-to-target supervision. MATH.md §3.
+/// Distance-to-target supervision. docs/math.md §3.
 struct SupervisorParams {
   double period_s = 0.1;               // T_s
   double arrival_tolerance_m = 0.016;  // d_arr, default per point
@@ -119,7 +119,7 @@ struct SupervisorParams {
 
 enum class EkfModel { kBias, kPose };
 
-/// Extended Kalman filter. MATH.md §7, §7.1.
+/// Extended Kalman filter. docs/math.md §7, §7.1.
 struct EkfParams {
   EkfModel model = EkfModel::kBias;
   double slip_k = 0.02;             // k_s
@@ -182,7 +182,7 @@ struct Params {
   FieldParams field;
 };
 
-/// Planner ramps after "auto" is resolved from the limits (MATH.md §10 P1).
+/// Planner ramps after "auto" is resolved from the limits (docs/math.md §10 P1).
 struct PlannerRamps {
   double accel_mps2;         // A_r
   double turn_rate_radps;    // Ω

@@ -35,7 +35,7 @@ bool PathSpeedProfile::Build(const PathSpline& path, const PathSpeedLimits& limi
   const double a = limits.accel_mps2;
   const double half_track = 0.5 * limits.track_width_m;
 
-  // Pointwise limit v_lim² = min(v, ω_max/|κ|, v_w/(1 + |κ|L/2), sqrt(α/|κ′|))² (MATH.md §9).
+  // Pointwise limit v_lim² = min(v, ω_max/|κ|, v_w/(1 + |κ|L/2), sqrt(α/|κ′|))² (docs/math.md §9).
   const auto limit2 = [&](double kappa, double dkappa) {
     double v2 = limits.v_mps * limits.v_mps;
     if (kappa > 0.0) v2 = std::min(v2, std::pow(limits.w_max_radps / kappa, 2));  // |κ|v ≤ ω_max

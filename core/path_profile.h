@@ -1,4 +1,4 @@
-// The follow_path ghost's speed limit along the path (MATH.md §9).
+// The follow_path ghost's speed limit along the path (docs/math.md §9).
 //
 // At speed v on a path of curvature κ(s) the ghost turns at ω = κv and
 // ω̇ = κ′v² + κv̇. The profile samples the path on a grid of kSamplesPerSegment

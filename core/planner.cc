@@ -11,7 +11,7 @@ namespace {
 
 constexpr double kStill = 1e-9;  // [m/s] or [rad/s]: below this the ghost is at rest
 
-// The chapter's turn phase (MATH.md §3): ω_r → sgn(err)·min(2, √(6|err|)) at ≤ 3 rad/s².
+// The chapter's turn phase (docs/math.md §3): ω_r → sgn(err)·min(2, √(6|err|)) at ≤ 3 rad/s².
 constexpr double kChapterTurnRate = 2.0;   // [rad/s]
 constexpr double kChapterTurnGain = 6.0;   // [rad/s²]
 constexpr double kChapterTurnAccel = 3.0;  // [rad/s²]
@@ -61,7 +61,7 @@ const char* MotionModeName(MotionMode mode) {
 }
 
 Pose2 VirtualPoint(const Pose2& anchor, double theta_v, double along_m, double left_m) {
-  // MATH.md §3, eq. 7–8 corrected: rotate (X, Y) by θ_v into the anchor's
+  // docs/math.md §3, eq. 7–8 corrected: rotate (X, Y) by θ_v into the anchor's
   // frame, then by h₀ into the world, and translate by (x₀, y₀).
   const double x_p = along_m * std::cos(theta_v) - left_m * std::sin(theta_v);
   const double y_p = along_m * std::sin(theta_v) + left_m * std::cos(theta_v);
@@ -250,10 +250,10 @@ void Planner::StartVelocity(const Pose2& estimate, double t_s) {
   const double w0 = reference_.track ? reference_.twist.w : 0.0;
   const bool turn_first = set_velocity && std::abs(theta_v) > planner_.turn_in_place_threshold_rad;
 
-  // The first segment is anchored at the estimate (MATH.md §3).
+  // The first segment is anchored at the estimate (docs/math.md §3).
   ghost_ = estimate;
   if (planner_.mode == PlannerMode::kChapter && set_velocity && w_f == 0.0) {
-    // The chapter's virtual points along ψ at the commanded speed (MATH.md §9).
+    // The chapter's virtual points along ψ at the commanded speed (docs/math.md §9).
     if (turn_first) PushSegment(MakeTurn(estimate, psi));
     PushSegment(MakeChapterPoints(psi, v_f));
   } else {
@@ -297,13 +297,13 @@ void Planner::StartLeg(int index, const Pose2& from, double t_s) {
 
   if (planner_.mode == PlannerMode::kChapter) {
     // Chapter mode: turn if |θ_v| > threshold, then virtual points with S = ∞;
-    // the supervisor decides arrival (MATH.md §3).
+    // the supervisor decides arrival (docs/math.md §3).
     if (std::abs(theta_v) > planner_.turn_in_place_threshold_rad) {
       PushSegment(Aimed(MakeTurn(from, psi), goal.x_m, goal.y_m));
     }
     PushSegment(MakeChapterPoints(psi, planner_.speed_mps));
   } else {
-    // Ghost mode (MATH.md §10 P2): an in-place heading trapezoid, a line
+    // Ghost mode (docs/math.md §10 P2): an in-place heading trapezoid, a line
     // trapezoid that reaches the target with v_r = 0 exactly, and the final
     // heading if one was asked for.
     double v0 = 0.0;
@@ -561,7 +561,7 @@ Twist2 Planner::TravelBetween(double tau0, double tau1) const {
 
 Planner::PathEntry Planner::AdvancePath(const PathEntry& from, double dtau) {
   // The ghost's progress along the path in one tick: accelerate at A_r under
-  // the speed limit v_lim(s) (MATH.md §9); on the final ramp switch to a
+  // the speed limit v_lim(s) (docs/math.md §9); on the final ramp switch to a
   // closed-form stop so that it ends at the path's end with v = 0 exactly.
   const double length = path_.length_m();
   PathEntry to = from;
@@ -608,7 +608,7 @@ const Reference& Planner::Step(double t_s, const Pose2& estimate) {
   }
 
   // Leash (ghost mode): the ghost waits when the robot falls behind by more
-  // than x_l (MATH.md §3), by slowing its own clock.
+  // than x_l (docs/math.md §3), by slowing its own clock.
   double rate_target = 1.0;
   const bool moving_segment = segment_.kind == SegmentKind::kLine ||
                               segment_.kind == SegmentKind::kVelocity ||
@@ -625,8 +625,8 @@ const Reference& Planner::Step(double t_s, const Pose2& estimate) {
 
   // The reference twist is the ghost's average over the coming tick, so the
   // ghost obeys unicycle kinematics with exactly the (v_r, ω_r) fed to the
-  // law (MATH.md §3); its one-tick-ahead difference is the acceleration
-  // feed-forward (MATH.md §10 P3).
+  // law (docs/math.md §3); its one-tick-ahead difference is the acceleration
+  // feed-forward (docs/math.md §10 P3).
   ref.kind = KindOf(segment_);
   ref.track = true;
   Twist2 next{};
@@ -688,7 +688,7 @@ const Reference& Planner::Step(double t_s, const Pose2& estimate) {
 void Planner::Observe(const PoseError& e, const Pose2& estimate) {
   last_x_e_ = e.x;
   if (segment_.kind == SegmentKind::kChapterPoints) {
-    // MATH.md §3: achieved when inside the window in one tick; missed when
+    // docs/math.md §3: achieved when inside the window in one tick; missed when
     // the robot went past it first; k advances in either case.
     if (std::abs(e.x) <= supervisor_.tolerance_x_m && std::abs(e.y) <= supervisor_.tolerance_y_m &&
         std::abs(e.h) <= supervisor_.tolerance_h_rad) {
@@ -731,7 +731,7 @@ void Planner::OnArrival(int index, const Pose2& estimate, double t_s) {
     StartLeg(index + 1, estimate, t_s);  // re-anchored at the estimate (chapter)
     return;
   }
-  // Last target: hold at (x_T, y_T, ψ), then turn to h_T if asked (MATH.md §3).
+  // Last target: hold at (x_T, y_T, ψ), then turn to h_T if asked (docs/math.md §3).
   const Waypoint& goal = targets_[index];
   target_.ghost_arrived = true;
   target_.ghost_arrived_t_s = t_s;

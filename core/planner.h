@@ -1,7 +1,7 @@
 // The planner: turns the active command into the reference the tracking law
 // follows — a continuously moving "ghost" (planner.mode: ghost) or the
 // chapter's discrete virtual points (planner.mode: chapter) — and exposes the
-// virtual points for display. MATH.md §3, §9, §10 P1–P2.
+// virtual points for display. docs/math.md §3, §9, §10 P1–P2.
 //
 // Memory for the longest path and trajectory is allocated in the
 // constructor; Accept() and Step() never allocate.
@@ -53,7 +53,7 @@ struct Reference {
   ReferenceKind kind = ReferenceKind::kNone;
   Pose2 pose;         // q_d: the ghost or the current virtual point
   Twist2 twist;       // (v_r, ω_r)
-  Twist2 accel;       // (v̇_r, ω̇_r), one-tick-ahead difference (MATH.md §10 P3)
+  Twist2 accel;       // (v̇_r, ω̇_r), one-tick-ahead difference (docs/math.md §10 P3)
   bool track = true;  // false: halted, the law is bypassed and (v_c, ω_c) = 0
 };
 
@@ -70,13 +70,13 @@ struct TargetStatus {
   std::uint64_t command_id = 0;  // changes with every accepted command
 };
 
-/// Counters of the chapter's "achieved" events (MATH.md §3).
+/// Counters of the chapter's "achieved" events (docs/math.md §3).
 struct VirtualPointCounters {
   std::int64_t achieved = 0;
   std::int64_t missed = 0;
 };
 
-/// A virtual point (MATH.md §3, eq. 7–8 corrected): the offset (X, Y) rotated
+/// A virtual point (docs/math.md §3, eq. 7–8 corrected): the offset (X, Y) rotated
 /// by θ_v into the anchor's frame, then by h₀ into the world, plus (x₀, y₀):
 ///   x_p = X cos θ_v − Y sin θ_v,  y_p = X sin θ_v + Y cos θ_v,
 ///   x_w = x₀ + x_p cos h₀ − y_p sin h₀,  y_w = y₀ + x_p sin h₀ + y_p cos h₀,  h_w = h₀ + θ_v.
@@ -88,7 +88,7 @@ class Planner {
 
   explicit Planner(const Params& params);
 
-  /// Starts a command. The anchor is `estimate` (MATH.md §3). The command
+  /// Starts a command. The anchor is `estimate` (docs/math.md §3). The command
   /// must have passed ValidateCommand; returns false (and keeps the current
   /// command) if it does not fit the preallocated buffers.
   bool Accept(const Command& command, const Pose2& estimate, double t_s);
@@ -102,10 +102,10 @@ class Planner {
   const Reference& Step(double t_s, const Pose2& estimate);
 
   /// After the cycle computed the pose error to the reference: the chapter's
-  /// "achieved"/"missed" test of the current virtual point (MATH.md §3).
+  /// "achieved"/"missed" test of the current virtual point (docs/math.md §3).
   void Observe(const PoseError& error_to_reference, const Pose2& estimate);
 
-  /// The supervisor confirmed arrival at target `index` (MATH.md §3): in
+  /// The supervisor confirmed arrival at target `index` (docs/math.md §3): in
   /// chapter mode the next leg starts here, anchored at the estimate; after
   /// the last one the planner holds.
   void OnArrival(int index, const Pose2& estimate, double t_s);

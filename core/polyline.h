@@ -1,5 +1,5 @@
 // Signed distance from a point to a polyline, tracked along the path: the
-// cross-track metric of follow_path (MATH.md §9).
+// cross-track metric of follow_path (docs/math.md §9).
 //
 // d = (p − c) · n, with c the closest point of the polyline and n the unit
 // left normal of the direction of travel: positive to the LEFT. The closest

@@ -1,5 +1,5 @@
 // One-dimensional motion profiles in closed form, for the planner's ghost
-// (MATH.md §10 P2): a trapezoid that reaches a distance with zero speed
+// (docs/math.md §10 P2): a trapezoid that reaches a distance with zero speed
 // exactly, and a ramp to a constant speed. Evaluated at any time, so the
 // ghost can also be looked at one tick ahead (feed-forward, P3).
 #pragma once

@@ -1,5 +1,5 @@
 // C² cubic spline through 2-D points, parametrised by arc length: the path of
-// the follow_path ghost (MATH.md §9).
+// the follow_path ghost (docs/math.md §9).
 //
 // x(u), y(u) are cubic splines in the chord-length parameter u (u_0 = 0,
 // u_{i+1} = u_i + |p_{i+1} − p_i|): natural (r'' = 0 at both ends) for an open

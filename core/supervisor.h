@@ -1,6 +1,6 @@
 // The supervisor ("distance to target"), run every supervisor.period on a
 // snapshot of the control task's state: arrival, pass-by, the next target,
-// hold after the last one, abort when the robot does not arrive. MATH.md §3,
+// hold after the last one, abort when the robot does not arrive. docs/math.md §3,
 // §10 P2. Pure: Step() reads a snapshot and returns a decision that the
 // control cycle applies at its next start.
 #pragma once
@@ -46,10 +46,10 @@ class Supervisor {
 
   explicit Supervisor(const SupervisorParams& params) : params_(params) {}
 
-  /// One supervisor period. Arrival (MATH.md §3): d ≤ d_arr (the target's
+  /// One supervisor period. Arrival (docs/math.md §3): d ≤ d_arr (the target's
   /// own tolerance, or supervisor.arrival_tolerance), or the target has been
   /// passed: x_eᵀ < −d_arr and d ≤ supervisor.pass_by_distance.
-  /// In hold the law does not correct a lateral error (MATH.md §2: y_e is
+  /// In hold the law does not correct a lateral error (docs/math.md §2: y_e is
   /// not corrected with v_r ≡ 0), so a robot pushed aside or held by a
   /// wheel would stay off: when the ghost has finished a leg and the robot is
   /// not there kRetrySettle_s later, the leg is re-planned from the estimate

@@ -1,5 +1,5 @@
 // The kinematic tracking law (Kanayama, Lyapunov-based) with its output
-// clamps and wheel-speed saturation. MATH.md §2 (eq. 14, sign fixed) and §9.
+// clamps and wheel-speed saturation. docs/math.md §2 (eq. 14, sign fixed) and §9.
 //
 // Y. Kanayama, Y. Kimura, F. Miyazaki, T. Noguchi, "A stable tracking control
 // method for an autonomous mobile robot", ICRA 1990.
@@ -20,7 +20,7 @@ struct TrackingGains {
   double lookahead_time_s = 0.5;
 };
 
-/// The law before any clamp (MATH.md §2):
+/// The law before any clamp (docs/math.md §2):
 ///   v_c = v_r cos h_e + K_x x_e
 ///   chapter:  ω_c = ω_r + K_y v_r y_e + K_h sin h_e
 ///   kanayama: ω_c = ω_r + v_r (K_y y_e + K_θ sin h_e)
@@ -42,7 +42,7 @@ struct LimitedTwist {
 };
 
 /// Clamps |v| ≤ v_max and |ω| ≤ ω_max, then keeps each wheel within
-/// wheel_speed_max (MATH.md §9):
+/// wheel_speed_max (docs/math.md §9):
 ///   keep_turn_rate: ω ← sat(ω, ±2Rω_w,max/L), then v ← sat(v, ±(Rω_w,max − |ω|L/2));
 ///   keep_curvature: v and ω scaled by one factor so that ω/v is unchanged and
 ///                   every limit holds.

@@ -11,7 +11,7 @@ namespace diffctl {
 inline constexpr double kPi = std::numbers::pi;
 inline constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
-/// Wraps an angle to [-π, π): wrap(a) = a − 2π·floor((a + π)/2π). MATH.md §1.
+/// Wraps an angle to [-π, π): wrap(a) = a − 2π·floor((a + π)/2π). docs/math.md §1.
 /// A non-finite input stays non-finite (callers detect it).
 inline double WrapAngle(double a_rad) {
   double r = a_rad - kTwoPi * std::floor((a_rad + kPi) / kTwoPi);
@@ -41,7 +41,7 @@ struct WheelPair {
   T right{};
 };
 
-/// Pose error in the robot frame (Kanayama transform, MATH.md §2).
+/// Pose error in the robot frame (Kanayama transform, docs/math.md §2).
 struct PoseError {
   double x = 0.0;  // [m] along the robot's heading
   double y = 0.0;  // [m] to the robot's left

@@ -1040,7 +1040,7 @@ std::string RenderReport(const LogTable& log, const nlohmann::ordered_json* summ
       const Data eh = c.Take("e_h", kRadToDeg);
       figures.push_back(
           {"fig-error-xy", "Pose error e_x, e_y",
-           "in the robot frame (MATH.md §2) [mm]; empty while nothing is tracked.",
+           "in the robot frame (docs/math.md §2) [mm]; empty while nothing is tracked.",
            TimePlot("plot-error-xy", "pose error e_x, e_y", axis,
                     {{"e_x (along)", &ex, kBlue, 1.3}, {"e_y (lateral)", &ey, kVermillion, 1.3}},
                     "error [mm]")});
@@ -1100,7 +1100,7 @@ std::string RenderReport(const LogTable& log, const nlohmann::ordered_json* summ
             theta_colour[i], 1.3);
       }
       figures.push_back({"fig-theta", "Adapted parameters θ̂₁…θ̂₄",
-                         "of the MRAC (MATH.md §5), each divided by its first value; the "
+                         "of the MRAC (docs/math.md §5), each divided by its first value; the "
                          "legend "
                          "gives the first and the final raw values.",
                          TimePlot("plot-theta", "adapted parameters", axis, theta_series,

@@ -1,5 +1,5 @@
 # The chapter's robot ("Generic Real-Time Motion Controller for Differential
-# Mobile Robots") with the defaults of MATH.md (§2 gains, §4 robot and motor,
+# Mobile Robots") with the defaults of docs/math.md (§2 gains, §4 robot and motor,
 # §5 MRAC, §6 encoder, §7 EKF). Every key is set explicitly; loading this file
 # gives exactly the built-in defaults (tests/config/profile_test.cc checks it).
 # Keys, units and ranges: docs/config.md.
@@ -36,18 +36,18 @@ limits:
   wheel_speed_max: 20                     # [rad/s] |ω_wheel| limit of each wheel
   accel_max: 0.3                          # [m/s²] linear acceleration the motors can give
   angular_accel_max: 8                    # [rad/s²] angular acceleration the motors can give
-  saturation: keep_turn_rate              # [-] what survives wheel-speed saturation (MATH.md §9)
+  saturation: keep_turn_rate              # [-] what survives wheel-speed saturation (docs/math.md §9)
 
 controller:
   period: 0.052                           # [s] control period T_c
-  law: chapter                            # [-] form of the tracking law (MATH.md §2)
+  law: chapter                            # [-] form of the tracking law (docs/math.md §2)
   gains: bandwidth                        # [-] manual: kx, ky, kh as given; bandwidth: scheduled with speed (docs/tuning.md)
   kx: 1                                   # [1/s] K_x, along-track gain (gains: manual)
   ky: 36                                  # [1/m²] K_y, cross-track gain (gains: manual)
   kh: 2.4                                 # [1/s] K_h, heading gain (kanayama form: K_θ [1/m]) (gains: manual)
   lookahead: 0.05                         # [m] pure_pursuit: L_0 of the lookahead L = L_0 + T_L |v_r|
   lookahead_time: 0.5                     # [s] pure_pursuit: T_L of the lookahead L = L_0 + T_L |v_r|
-  bandwidth: auto                         # [rad/s] ω_n of the outer loop under bandwidth gains; auto: from the robot (MATH.md §10 P9)
+  bandwidth: auto                         # [rad/s] ω_n of the outer loop under bandwidth gains; auto: from the robot (docs/math.md §10 P9)
   damping: auto                           # [-] ζ under bandwidth gains; auto: 1
   longitudinal_bandwidth: auto            # [1/s] K_x under bandwidth gains; auto: ω_n/3 (0.6/T_c on the ideal plant)
   schedule_speed_min: auto                # [m/s] v_min: K_y = ω_n²/max(|v_r|, v_min)²; auto: max(0.05, planner.speed/2)

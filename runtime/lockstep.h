@@ -53,7 +53,7 @@ struct RunSummary {
   double ekf_rmse_h_rad = 0.0;
   double ekf_max_error_xy_m = 0.0;
   double ekf_max_error_blackout_m = 0.0;     // within vision_blackout events (+ 0.1 s)
-  std::optional<double> ekf_nees_mean;       // mean NEES of the pose (MATH.md §7)
+  std::optional<double> ekf_nees_mean;       // mean NEES of the pose (docs/math.md §7)
   std::array<double, 3> final_bias{};        // a_L, a_R, g at the end
   double final_position_sigma_m = 0.0;       // √(P_xx + P_yy) at the end
   std::array<double, 3> final_bias_sigma{};  // σ of a_L, a_R, g at the end
@@ -73,7 +73,7 @@ struct RunSummary {
   std::int64_t commands_rejected = 0;
   std::int64_t nonfinite_warnings = 0;
   std::int64_t saturated_cycles = 0;       // velocity clamps or wheel-speed saturation
-  std::int64_t duty_saturated_cycles = 0;  // the duty clamp (MATH.md §4)
+  std::int64_t duty_saturated_cycles = 0;  // the duty clamp (docs/math.md §4)
   std::int64_t adapted_cycles = 0;         // cycles in which θ̂ was updated
   std::int64_t current_limited_cycles = 0; // the driver's current limit was active (dynamic plant)
   double max_abs_duty_pct = 0.0;

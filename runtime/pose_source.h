@@ -1,6 +1,6 @@
 // Where absolute poses come from: the simulated camera now, SSL-Vision, a
 // motion-capture system or any pose source later. Samples carry their
-// capture time; the EKF fuses them at that time (MATH.md §9).
+// capture time; the EKF fuses them at that time (docs/math.md §9).
 #pragma once
 
 #include "core/ekf.h"

@@ -13,7 +13,7 @@ constexpr const char* kOwner = "DC motor: motor.";
 }  // namespace
 
 double BackEmfDamping(const MotorParams& motor) {
-  // b_e = η N² k_M k_E / R_a. MATH.md §4.
+  // b_e = η N² k_M k_E / R_a. docs/math.md §4.
   return motor.efficiency * motor.gear_ratio * motor.gear_ratio * motor.torque_constant_NmpA *
          motor.back_emf_constant_Vspr / motor.resistance_ohm;
 }

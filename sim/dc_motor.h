@@ -1,4 +1,4 @@
-// DC motor + gearbox + H-bridge of one wheel, MATH.md §4 "Motor model".
+// DC motor + gearbox + H-bridge of one wheel, docs/math.md §4 "Motor model".
 // Pure functions of MotorParams (no state, no allocation); the dynamic plant
 // (sim/dynamic_plant.h) calls them four times per wheel and RK4 step, so the
 // hot ones are inline here.
@@ -36,13 +36,13 @@ struct MotorCurrent {
   bool limited = false;    // the unclipped value exceeded the limit
 };
 
-/// Duty clamped to [−100, 100] %; NaN becomes 0 (make safe). MATH.md §1, §4.
+/// Duty clamped to [−100, 100] %; NaN becomes 0 (make safe). docs/math.md §1, §4.
 inline double ClampDuty(double duty_percent) {
   if (!(duty_percent == duty_percent)) return 0.0;  // NaN
   return std::clamp(duty_percent, -100.0, 100.0);
 }
 
-/// H-bridge output V = (DtC/100)·V_s [V], DtC clamped first. MATH.md §4.
+/// H-bridge output V = (DtC/100)·V_s [V], DtC clamped first. docs/math.md §4.
 inline double DutyToVoltage(double duty_percent, const MotorParams& motor) {
   return 0.01 * ClampDuty(duty_percent) * motor.supply_voltage_V;
 }
@@ -60,7 +60,7 @@ inline MotorCurrent LimitCurrent(double current_A, const MotorParams& motor) {
   return {current_A, false};
 }
 
-/// The L_a = 0 current: i = clip((V − k_E N ω_w)/R_a, ±I_max) [A]. MATH.md §4.
+/// The L_a = 0 current: i = clip((V − k_E N ω_w)/R_a, ±I_max) [A]. docs/math.md §4.
 inline MotorCurrent QuasiStaticCurrent(double voltage_V, double wheel_rate_radps,
                                        const MotorParams& motor) {
   return LimitCurrent((voltage_V - BackEmf(wheel_rate_radps, motor)) / motor.resistance_ohm, motor);
@@ -83,7 +83,7 @@ inline double CurrentDerivative(double voltage_V, double current_A, double wheel
   return di;
 }
 
-/// Wheel torque τ_w = η N k_M i − b_w ω_w − τ_c tanh(ω_w/ω_ε) [N·m]. MATH.md §4.
+/// Wheel torque τ_w = η N k_M i − b_w ω_w − τ_c tanh(ω_w/ω_ε) [N·m]. docs/math.md §4.
 /// The tanh is skipped when τ_c = 0 (the defaults).
 inline double WheelTorque(double current_A, double wheel_rate_radps, const MotorParams& motor) {
   double tau = motor.efficiency * motor.gear_ratio * motor.torque_constant_NmpA * current_A -
@@ -95,12 +95,12 @@ inline double WheelTorque(double current_A, double wheel_rate_radps, const Motor
 }
 
 /// Back-EMF damping at the wheel b_e = η N² k_M k_E / R_a [N·m·s] (L_a = 0,
-/// below the current limit: τ_w = η N k_M V/R_a − b_e ω_w). MATH.md §4:
+/// below the current limit: τ_w = η N k_M V/R_a − b_e ω_w). docs/math.md §4:
 /// 1.93e−6 N·m·s for the defaults.
 double BackEmfDamping(const MotorParams& motor);
 
 /// Stall torque at full duty below the limit, η N k_M min(V_s/R_a, I_max) [N·m]
-/// (3.047e−3 N·m for the defaults, MATH.md §4).
+/// (3.047e−3 N·m for the defaults, docs/math.md §4).
 double StallTorque(const MotorParams& motor);
 
 /// Throws std::invalid_argument naming the field unless V_s, N, R_a and

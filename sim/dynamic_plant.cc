@@ -48,7 +48,7 @@ inline void Rotate(double c0, double s0, double d, double* c, double* s) {
 
 std::array<double, 4> TrueMracTheta(const RobotParams& robot, const MotorParams& motor,
                                     const PlantSpec& spec) {
-  // MATH.md §5's θ* (core/mrac.h) of the true robot: scaled mass, inertia and
+  // docs/math.md §5's θ* (core/mrac.h) of the true robot: scaled mass, inertia and
   // track, and the mean of the two true radii.
   RobotParams truth = robot;
   truth.mass_kg = spec.mass_scale * robot.mass_kg;
@@ -105,7 +105,7 @@ DynamicPlant::DynamicPlant(const Pose2& initial, double dt_s, const RobotParams&
 
 void DynamicPlant::SetDuty(const WheelPair<double>& duty_percent) {
   if (std::isnan(duty_percent.left) || std::isnan(duty_percent.right)) ++bad_inputs_;
-  // Clamp to [−100, 100] %, NaN → 0; V = (DtC/100)·V_s. MATH.md §4.
+  // Clamp to [−100, 100] %, NaN → 0; V = (DtC/100)·V_s. docs/math.md §4.
   duty_ = {ClampDuty(duty_percent.left), ClampDuty(duty_percent.right)};
   volt_ = {DutyToVoltage(duty_.left, motor_), DutyToVoltage(duty_.right, motor_)};
 }
@@ -205,7 +205,7 @@ double DynamicPlant::kinetic_energy_J() const {
   const double half = 0.5 * track_;
   const double w_l = blocked_.left ? 0.0 : (s.v - half * s.w) * inv_r_l_;
   const double w_r = blocked_.right ? 0.0 : (s.v + half * s.w) * inv_r_r_;
-  // Armature currents, MATH.md §4 (sim/dc_motor.h).
+  // Armature currents, docs/math.md §4 (sim/dc_motor.h).
   if (inductive_) {
     d.i_l = CurrentDerivative(volt_.left, s.i_l, w_l, motor_, limited);
     d.i_r = CurrentDerivative(volt_.right, s.i_r, w_r, motor_, limited);

@@ -1,5 +1,5 @@
 // The dynamic plant: a differential-drive body driven by two DC motors
-// through H-bridges (sim/dc_motor.h), MATH.md §4, stepped at the physics rate
+// through H-bridges (sim/dc_motor.h), docs/math.md §4, stepped at the physics rate
 // with fixed-step RK4. Same wheel-angle interface as KinematicPlant
 // (sim/kinematic_plant.h): the host calls SetDuty after each control cycle,
 // Step every physics step, and reads pose(), wheel_angle_rad() (for the
@@ -8,7 +8,7 @@
 // Model (all with the TRUE parameters of the PlantSpec):
 //   m = mass_scale·m₀, I = inertia_scale·I₀, R_j = wheel_radius_scale[j]·R₀
 //   (j = L, R), L = track_width_scale·L₀; J_w, d_v, d_ω are the model's.
-// Generalised velocities u = (v, ω); no lateral slip (A q̇ = 0, MATH.md §4),
+// Generalised velocities u = (v, ω); no lateral slip (A q̇ = 0, docs/math.md §4),
 // so each wheel rolls at
 //   ω_L = (v − ωL/2)/R_L,  ω_R = (v + ωL/2)/R_R,   i.e. ω_j = c_j·u,
 //   c_L = (1/R_L, −L/(2R_L)),  c_R = (1/R_R, L/(2R_R)).
@@ -21,7 +21,7 @@
 //   i.e. F = τ_L/R_L + τ_R/R_R and M = (L/2)(τ_R/R_R − τ_L/R_L).
 // Lagrange's equations: M u̇ = Q (the CoM is on the axle, so there is no
 // velocity-product term; λ = −m v ω only keeps the body from sliding
-// sideways). With R_L = R_R = R this is MATH.md §4's reduced form exactly:
+// sideways). With R_L = R_R = R this is docs/math.md §4's reduced form exactly:
 // M₁₂ = 0, M₁₁ = m_e = m + 2J_w/R², M₂₂ = I_e = I + J_w L²/(2R²).
 // Pose: ẋ = v cos h, ẏ = v sin h, ḣ = ω; wheel angles φ̇_j = ω_j; with
 // L_a > 0 the currents i_j are states too (sim/dc_motor.h), else algebraic.
@@ -66,10 +66,10 @@
 
 namespace diffctl {
 
-/// MATH.md §5's θ* = (m_e/g, (d_v + 2(b_e+b_w)/R²)/g, I_e/g,
+/// docs/math.md §5's θ* = (m_e/g, (d_v + 2(b_e+b_w)/R²)/g, I_e/g,
 /// (d_ω + (b_e+b_w)L²/(2R²))/g) of the TRUE plant, with b_e = ηN²k_M k_E/R_a
 /// (sim/dc_motor.h) and map gain g = 1: the nominal torque→duty map
-/// (MATH.md §4, DtC = 32 817·τ_w) is exactly the inverse of the default
+/// (docs/math.md §4, DtC = 32 817·τ_w) is exactly the inverse of the default
 /// motor below the current limit, so a commanded τ_w is the delivered one.
 /// (A different true motor or map is a g ≠ 1; divide by it.) m, I, L are the
 /// true (scaled) values; R is the mean of the two true radii (exact when the

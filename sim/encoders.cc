@@ -19,7 +19,7 @@ Encoders::Encoders(const EncoderParams& params, double gear_ratio) {
     throw std::invalid_argument("Encoders: motor.gear_ratio must be finite and > 0, got " +
                                 std::to_string(gear_ratio));
   }
-  // MATH.md §6: CPR_w = pulses · quadrature · N, a double (7598.08 for the rac robot).
+  // docs/math.md §6: CPR_w = pulses · quadrature · N, a double (7598.08 for the rac robot).
   counts_per_wheel_rev_ = static_cast<double>(params.pulses_per_rev) *
                           static_cast<double>(params.quadrature) * gear_ratio;
   counts_per_rad_ = counts_per_wheel_rev_ / kTwoPi;

@@ -1,5 +1,5 @@
 // Quadrature encoders on the motor shafts, as the controller reads them:
-// quantised counts of the true wheel angles. MATH.md §6.
+// quantised counts of the true wheel angles. docs/math.md §6.
 #pragma once
 
 #include <cstdint>
@@ -12,7 +12,7 @@ namespace diffctl {
 class Encoders {
  public:
   /// CPR_w = pulses_per_rev · quadrature · gear_ratio counts per wheel turn
-  /// (MATH.md §6: 512·4·3.71 = 7598.08), kept as a double, never rounded.
+  /// (docs/math.md §6: 512·4·3.71 = 7598.08), kept as a double, never rounded.
   /// Throws std::invalid_argument unless pulses_per_rev > 0, quadrature is
   /// 1, 2 or 4 and gear_ratio is finite and > 0.
   Encoders(const EncoderParams& params, double gear_ratio);

@@ -55,7 +55,7 @@ void KinematicPlant::SetPose(const Pose2& pose) {
 
 void KinematicPlant::SetArc(double dd_m, double dh_rad) {
   dh_ = dh_rad;
-  chord_m_ = dd_m * Sinc(0.5 * dh_);  // MATH.md §2, exact arc (kinematics.h)
+  chord_m_ = dd_m * Sinc(0.5 * dh_);  // docs/math.md §2, exact arc (kinematics.h)
   cos_half_ = std::cos(0.5 * dh_);
   sin_half_ = std::sin(0.5 * dh_);
   cos_full_ = std::cos(dh_);
@@ -73,7 +73,7 @@ void KinematicPlant::SetCommand(const Twist2& twist) {
   // Fold the steps on the previous rates into the base angle.
   wheel_angle_base_ = wheel_angle_rad();
   steps_since_command_ = 0;
-  // What the motor controller does: wheel rates from the model geometry. MATH.md §1.
+  // What the motor controller does: wheel rates from the model geometry. docs/math.md §1.
   wheel_rate_ = WheelRatesFromTwist(model_, twist);
   wheel_step_rad_ = {wheel_rate_.left * dt_s_, wheel_rate_.right * dt_s_};
   // Ground travel of each wheel in one step on the true radii, before slip.
@@ -85,7 +85,7 @@ void KinematicPlant::SetCommand(const Twist2& twist) {
     step_twist_ = twist;
     SetArc(twist.v * dt_s_, twist.w * dt_s_);
   } else {
-    // Δd = (t_L + t_R)/2, Δh = (t_R − t_L)/L_true. MATH.md §6.
+    // Δd = (t_L + t_R)/2, Δh = (t_R − t_L)/L_true. docs/math.md §6.
     const double dd = 0.5 * (wheel_step_travel_.left + wheel_step_travel_.right);
     const double dh = (wheel_step_travel_.right - wheel_step_travel_.left) / track_true_m_;
     step_twist_ = {dd / dt_s_, dh / dt_s_};
@@ -123,7 +123,7 @@ void KinematicPlant::StepSlip() {
   const double n_right = normal_(slip_rng_);
   const double t_left = wheel_step_travel_.left * (1.0 + slip_sigma_ * n_left);
   const double t_right = wheel_step_travel_.right * (1.0 + slip_sigma_ * n_right);
-  // Body: Δd = (t_L + t_R)/2, Δh = (t_R − t_L)/L_true, exact arc (MATH.md §2).
+  // Body: Δd = (t_L + t_R)/2, Δh = (t_R − t_L)/L_true, exact arc (docs/math.md §2).
   const double dd = 0.5 * (t_left + t_right);
   const double dh = (t_right - t_left) / track_true_m_;
   const double chord = dd * Sinc(0.5 * dh);

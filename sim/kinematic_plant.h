@@ -1,13 +1,13 @@
 // The kinematic plant: the commanded (v, ω) is held constant between
 // commands (zero-order hold) and stepped at the physics rate; each step is an
-// exact arc of MATH.md §2's kinematics.
+// exact arc of docs/math.md §2's kinematics.
 //
 // Two flavours:
 // - ideal (the 2-argument constructor): the commanded twist is applied
 //   exactly; no wheels are modelled.
 // - imperfect (the 5-argument constructor): the command is turned into wheel
 //   rates with the MODEL geometry, as the motor controller would
-//   (ω_{R,L} = (v ± ωL/2)/R, MATH.md §1); the wheels roll on the TRUE
+//   (ω_{R,L} = (v ± ωL/2)/R, docs/math.md §1); the wheels roll on the TRUE
 //   geometry (radii and track scaled by the PlantSpec), with optional
 //   multiplicative slip on each wheel's travel. The true wheel angles are
 //   kept for the encoders (sim/encoders.h).

@@ -1,9 +1,9 @@
 # Estimation target: a figure-eight at 0.5 m/s on robot R0
-# (profiles/r0.yaml, MATH.md §10) with imperfect wheels (radii +0.2 % /
+# (profiles/r0.yaml, docs/math.md §10) with imperfect wheels (radii +0.2 % /
 # −0.2 %, track +1 %), wheel slip, a 30 Hz camera (σ 5 mm, 0.02 rad, 5 % drops) and a 3 s blackout, at its 100 Hz control rate. The slip is
 # 1 % of each wheel's travel per 10 ms control tick (0.01·√10 per 1 ms
 # physics step), and the filter is told so (ekf.slip_k = 0.01; the default
-# 0.02 of MATH.md §7.1 is then conservative: NEES ≈ 2.2).
+# 0.02 of docs/math.md §7.1 is then conservative: NEES ≈ 2.2).
 # Run with: build/bin/diffctl sim scenarios/bench/ekf_figure_eight.yaml --seeds 20
 # Points from: tools/make_figure_eight.py 1.2 0.02 2
 duration: 34.0

@@ -1,6 +1,6 @@
 # The chapter's Kalman filter simulation 3 (§3.1.7.3): the robot drives
-# straight at heading h = pi/2 while the 3-state filter of MATH.md §7 fuses
-# odometry with the overhead camera, with the variances of MATH.md §7:
+# straight at heading h = pi/2 while the 3-state filter of docs/math.md §7 fuses
+# odometry with the overhead camera, with the variances of docs/math.md §7:
 # camera R_v = diag(0.005², 0.005², 0.02²), odometry Σ_u = diag(k_d|d_j| + σ₀²)
 # with k_d = 1e-4 m, σ₀ = 1e-4 m. Compare ekf.model: bias (the default).
 duration: 12.0

@@ -1,5 +1,5 @@
 # setPoint to (0, 0) (§3.2.1) in the chapter's planner mode: the reference
-# jumps from one virtual point to the next as each is achieved (MATH.md §9),
+# jumps from one virtual point to the next as each is achieved (docs/math.md §9),
 # the supervisor decides arrival within d_arr = 16 mm, and the robot then
 # holds at the target. The chapter blames the pull of the power cable for its
 # 1–2 cm error at the target: here the cable pulls back along the path with

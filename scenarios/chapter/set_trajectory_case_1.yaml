@@ -9,7 +9,7 @@ config: profiles/rac.yaml
 plant:
   model: dynamic
   initial_pose: [0.0, 0.0, 0.0]
-  # A robot as built (MATH.md §7.1): wheel radii off by ±0.2 %, the track by 1 %,
+  # A robot as built (docs/math.md §7.1): wheel radii off by ±0.2 %, the track by 1 %,
   # and a little slip; the bias filter learns them from the camera.
   wheel_radius_scale: [1.002, 0.998]
   track_width_scale: 1.01

@@ -1,5 +1,5 @@
 # The chapter's tuning study (§5.1), the very soft controller: K_x = 0.1 1/s,
-# K_y = 20 1/m², K_h = 2.4 1/s in SI (MATH.md §2 converts the chapter's mixed
+# K_y = 20 1/m², K_h = 2.4 1/s in SI (docs/math.md §2 converts the chapter's mixed
 # mm and m/s units; ζ = 1.34 at 0.2 m/s), at the chapter's 0.2 m/s and in its
 # planner mode, so that x_e shows the saw-tooth of its figures 12–13 (the
 # reference jumps 5 cm ahead each time a virtual point is achieved).

@@ -1,5 +1,5 @@
 # A 1 m square of set_points: each leg is an in-place heading trapezoid, then
-# a line trapezoid that reaches the corner with v_r = 0 exactly (MATH.md §10
+# a line trapezoid that reaches the corner with v_r = 0 exactly (docs/math.md §10
 # P2); the last point also asks for the final heading.
 duration: 40.0
 seed: 1

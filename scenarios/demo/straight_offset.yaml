@@ -1,6 +1,6 @@
 # A straight line with an offset: the robot starts 5 cm left of the path and
 # 0.1 rad off its direction; the tracking law pulls it onto the line
-# (MATH.md §2: ω_n = |v_r|√K_y, ζ = K_h / (2|v_r|√K_y)).
+# (docs/math.md §2: ω_n = |v_r|√K_y, ζ = K_h / (2|v_r|√K_y)).
 duration: 20.0
 seed: 1
 config: profiles/rac.yaml

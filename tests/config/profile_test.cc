@@ -1,4 +1,4 @@
-// profiles/rac.yaml is the chapter's robot with MATH.md's defaults: loading it
+// profiles/rac.yaml is the chapter's robot with docs/math.md's defaults: loading it
 // gives exactly a default-constructed Params. RenderConfigYaml round-trips.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

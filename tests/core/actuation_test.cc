@@ -1,4 +1,4 @@
-// Tests of core/actuation.h: eq. 17 inverted and the duty map of MATH.md §4.
+// Tests of core/actuation.h: eq. 17 inverted and the duty map of docs/math.md §4.
 #include "core/actuation.h"
 
 #include <gtest/gtest.h>
@@ -16,7 +16,7 @@ namespace {
 
 using test::Near;
 
-// MATH.md §4 defaults: k_ap = 100/0.4 = 250 %/A; k_i = 487 A/(N·m) at the motor
+// docs/math.md §4 defaults: k_ap = 100/0.4 = 250 %/A; k_i = 487 A/(N·m) at the motor
 // shaft; N = 3.71, η = 1. Combined gain 250·487/3.71 = 32 816.7 %/(N·m).
 constexpr double kGain = 250.0 * 487.0 / 3.71;
 
@@ -24,16 +24,16 @@ TEST(ActuationTest, DriverGainFromMotorParams) {
   const MotorParams motor;
   // k_ap = 100 %/0.4 A = 250 %/A. Pure arithmetic: a few ulps.
   EXPECT_TRUE(Near(DutyPerAmp(motor), 250.0, {.abs = 1e-12}));
-  // 32 817 %/(N·m) as MATH.md rounds it (to 0.5 %/(N·m)).
+  // 32 817 %/(N·m) as docs/math.md rounds it (to 0.5 %/(N·m)).
   EXPECT_TRUE(Near(DutyPerWheelTorque(motor), 32817.0, {.abs = 0.5}));
   EXPECT_TRUE(Near(DutyPerWheelTorque(motor), kGain, {.rel = 4 * test::kEps}));
-  // Saturation at 100/32 816.7 = 3.0472e−3 N·m (MATH.md: 3.047e−3, 4 digits).
+  // Saturation at 100/32 816.7 = 3.0472e−3 N·m (docs/math.md: 3.047e−3, 4 digits).
   EXPECT_TRUE(Near(WheelTorqueAtFullDuty(motor), 3.047e-3, {.abs = 0.5e-6}));
 }
 
 TEST(ActuationTest, DutyExamplesOfMath4) {
   const MotorParams motor;
-  // 1e−3 N·m → 32.8167 % (MATH.md: 32.82 %, rounded to 0.005 %); no clamp.
+  // 1e−3 N·m → 32.8167 % (docs/math.md: 32.82 %, rounded to 0.005 %); no clamp.
   DutyCommand d = DutiesFromWheelTorques({1e-3, 1e-3}, motor);
   EXPECT_TRUE(Near(d.duty_pct.left, 32.82, {.abs = 0.005}));
   EXPECT_TRUE(Near(d.duty_pct.right, 32.82, {.abs = 0.005}));
@@ -64,7 +64,7 @@ TEST(ActuationTest, ForceAndMomentLimitsOfMath4) {
   const DriveGeometry g = RobotParams{}.geometry();  // R = 0.025 m, L = 0.07 m
   const double tau_sat = WheelTorqueAtFullDuty(motor);
   // F_max: both wheels at τ_sat, F = 2τ_sat/R = 2·3.0472e−3/0.025 = 0.24378 N
-  // (MATH.md: 0.244 N, three digits).
+  // (docs/math.md: 0.244 N, three digits).
   const double F_max = 2.0 * tau_sat / g.wheel_radius_m;
   EXPECT_TRUE(Near(F_max, 0.244, {.abs = 0.0005}));
   EXPECT_FALSE(
@@ -75,7 +75,7 @@ TEST(ActuationTest, ForceAndMomentLimitsOfMath4) {
   EXPECT_TRUE(d.saturated);
   EXPECT_TRUE(Near(d.duty_pct.left, 100.0, {.abs = 1e-9}));
   // Pure rotation: τ_R = −τ_L = τ_sat, M = Lτ_sat/R = 0.07·3.0472e−3/0.025 =
-  // 8.532e−3 N·m (MATH.md: 8.53e−3, three digits).
+  // 8.532e−3 N·m (docs/math.md: 8.53e−3, three digits).
   const double M_max = g.track_width_m * tau_sat / g.wheel_radius_m;
   EXPECT_TRUE(Near(M_max, 8.53e-3, {.abs = 0.005e-3}));
   EXPECT_FALSE(

@@ -1,6 +1,6 @@
-// Tests of core/ekf.h: the bias-augmented EKF (MATH.md §7.1) and the 3-state
-// pose EKF (MATH.md §7), the gate, re-initialisation, and latency-compensated
-// fusion (MATH.md §7.1 "Latency", §9). Every expected value is derived in a
+// Tests of core/ekf.h: the bias-augmented EKF (docs/math.md §7.1) and the 3-state
+// pose EKF (docs/math.md §7), the gate, re-initialisation, and latency-compensated
+// fusion (docs/math.md §7.1 "Latency", §9). Every expected value is derived in a
 // comment; tolerances state their reason (tests/core/test_util.h). Randomness
 // is std::mt19937_64 with fixed seeds, so every run is the same.
 #include "core/ekf.h"
@@ -29,8 +29,8 @@ using test::Near;
 using Vector6 = Ekf::Vector6;
 using Matrix6 = Ekf::Matrix6;
 
-constexpr DriveGeometry kGeometry{0.025, 0.07};  // R = 25 mm, L = 70 mm (MATH.md §4)
-constexpr double kTick_s = 0.01;                 // 10 ms control ticks (MATH.md §7.1 tests)
+constexpr DriveGeometry kGeometry{0.025, 0.07};  // R = 25 mm, L = 70 mm (docs/math.md §4)
+constexpr double kTick_s = 0.01;                 // 10 ms control ticks (docs/math.md §7.1 tests)
 
 // The estimation target's miscalibration (scenarios/bench/ekf_figure_eight.yaml):
 // radii +0.2 % (left) and −0.2 % (right), the track 1 % wider than nominal. True distance = (1 + a_j) d_j, so a_L = 0.002,
@@ -39,15 +39,15 @@ constexpr double kTrueAl = 0.002;
 constexpr double kTrueAr = -0.002;
 constexpr double kTrueG = 1.0 / 1.01 - 1.0;
 
-// χ²-based bands of MATH.md §7 "NEES": M·ε̄ ~ χ²_{3M}, 95 % band for M = 50.
+// χ²-based bands of docs/math.md §7 "NEES": M·ε̄ ~ χ²_{3M}, 95 % band for M = 50.
 constexpr double kNeesLo50 = 2.36;
 constexpr double kNeesHi50 = 3.72;
 
 // ---------------------------------------------------------- simulation ----
 
-/// The true robot: the midpoint rule of MATH.md §6 with the TRUE geometry, fed
+/// The true robot: the midpoint rule of docs/math.md §6 with the TRUE geometry, fed
 /// by a (v, ω) path. It emits what the filter sees: nominal wheel distances
-/// d_j = d̃_j/(1 + a_j) plus noise of variance Σ_u(d_j) (MATH.md §7.1), and
+/// d_j = d̃_j/(1 + a_j) plus noise of variance Σ_u(d_j) (docs/math.md §7.1), and
 /// camera fixes with R_v noise.
 class TruthSim {
  public:
@@ -137,7 +137,7 @@ RunResult Run(const RunSpec& spec, std::uint64_t seed) {
     a_r = params.bias_prior[1] * n01(init_rng);
     g = params.bias_prior[2] * n01(init_rng);
   }
-  // P₀,pose = diag(0.01², 0.01², 0.05²) (MATH.md §7).
+  // P₀,pose = diag(0.01², 0.01², 0.05²) (docs/math.md §7).
   const Pose2 start{0.01 * n01(init_rng), 0.01 * n01(init_rng), 0.05 * n01(init_rng)};
   TruthSim sim(params, a_l, a_r, g, start, seed);
   Ekf ekf(params, kGeometry, kTick_s);
@@ -247,7 +247,7 @@ void CheckJacobians(const Vector6& x, double d_l, double d_r, const char* where)
     for (int r = 0; r < 3; ++r) {
       EXPECT_TRUE(Near(f(r, i), fd(r), {.abs = kTol})) << "F(" << r << "," << i << ")";
     }
-    // The bias rows of F are [0, I₃]: the biases are constant (MATH.md §7.1).
+    // The bias rows of F are [0, I₃]: the biases are constant (docs/math.md §7.1).
     for (int r = 3; r < 6; ++r) EXPECT_TRUE(Near(f(r, i), r == i ? 1.0 : 0.0, {.abs = 0.0}));
   }
   const Ekf::Matrix62 g = Ekf::JacobianInput(x, d_l, d_r, kGeometry);
@@ -264,7 +264,7 @@ void CheckJacobians(const Vector6& x, double d_l, double d_r, const char* where)
     }
     for (int r = 3; r < 6; ++r) EXPECT_TRUE(Near(g(r, j), 0.0, {.abs = 0.0}));
   }
-  // The 3-state model (MATH.md §7) at the same pose.
+  // The 3-state model (docs/math.md §7) at the same pose.
   const Eigen::Vector3d p = x.head<3>();
   const Eigen::Matrix3d a = Ekf::JacobianPoseState(p, d_l, d_r, kGeometry);
   const Ekf::Matrix32 w_ju = Ekf::JacobianPoseInput(p, d_l, d_r, kGeometry);
@@ -327,7 +327,7 @@ struct Running {
 // ------------------------------------------------------------ χ²₃ gate ----
 
 TEST(EkfTest, ChiSquareQuantileMatchesTables) {
-  // Tables of χ²₃: 0.95 → 7.8147, 0.99 → 11.3449, 0.999 → 16.2662 (MATH.md §7: 16.27).
+  // Tables of χ²₃: 0.95 → 7.8147, 0.99 → 11.3449, 0.999 → 16.2662 (docs/math.md §7: 16.27).
   // Tolerance 5e-5: the tables' last digit; the bisection itself is good to ~1e-12.
   EXPECT_TRUE(Near(ChiSquare3Quantile(0.95), 7.8147, {.abs = 5e-5}));
   EXPECT_TRUE(Near(ChiSquare3Quantile(0.99), 11.3449, {.abs = 5e-5}));
@@ -339,7 +339,7 @@ TEST(EkfTest, ChiSquareQuantileMatchesTables) {
   // Closed form at x = 3 (the mean): erf(√1.5) − √(6/π)e^(−1.5) = 0.60837482...
   EXPECT_TRUE(Near(ChiSquare3Cdf(3.0), 0.608374823728911, {.abs = 1e-14}));
   const Ekf ekf(EkfParams{}, kGeometry, kTick_s);
-  EXPECT_TRUE(Near(ekf.gate_threshold(), 16.27, {.abs = 0.005}));  // MATH.md's rounding
+  EXPECT_TRUE(Near(ekf.gate_threshold(), 16.27, {.abs = 0.005}));  // docs/math.md's rounding
 }
 
 TEST(EkfTest, ConstructorRejectsBadConfiguration) {
@@ -379,7 +379,7 @@ TEST(EkfTest, PredictStateHandComputed) {
   EXPECT_TRUE(Near(next(2), 0.3 / 0.7, {.rel = 8 * kEps}));
   EXPECT_TRUE(Near(next(0), 0.0, {.abs = kEps}));
   // Arc: h = 0, d_L = 0.01, d_R = 0.03 → Δd = 0.02, Δh = 0.02/0.07 = 2/7, φ = 1/7:
-  // x = 0.02 cos(1/7), y = 0.02 sin(1/7) (midpoint rule, MATH.md §6 eq. 28).
+  // x = 0.02 cos(1/7), y = 0.02 sin(1/7) (midpoint rule, docs/math.md §6 eq. 28).
   next = Ekf::PredictState(Vector6::Zero(), 0.01, 0.03, kGeometry);
   EXPECT_TRUE(Near(next(0), 0.02 * std::cos(1.0 / 7.0), {.abs = 1e-17}));
   EXPECT_TRUE(Near(next(1), 0.02 * std::sin(1.0 / 7.0), {.abs = 1e-17}));
@@ -418,7 +418,7 @@ TEST(EkfTest, JacobiansMatchFiniteDifferences) {
 
 TEST(EkfTest, PredictedCovarianceIsTheDenseProduct) {
   // The structured prediction (block form, A's sparse heading column) equals
-  // MATH.md §7.1's dense P⁻ = F P Fᵀ + G Σ_u Gᵀ + Q, for both models, from a
+  // docs/math.md §7.1's dense P⁻ = F P Fᵀ + G Σ_u Gᵀ + Q, for both models, from a
   // P with pose-bias correlations (after fixes on a turning path).
   for (EkfModel model : {EkfModel::kBias, EkfModel::kPose}) {
     EkfParams params;
@@ -459,7 +459,7 @@ TEST(EkfTest, PredictedCovarianceIsTheDenseProduct) {
 }
 
 TEST(EkfTest, PoseModelIsTheBiasModelAtZeroBias) {
-  // MATH.md §7.1 reduces to §7 at a = g = 0: the same f, A and W·J_u
+  // docs/math.md §7.1 reduces to §7 at a = g = 0: the same f, A and W·J_u
   // (J_u = [[½, ½], [−1/L, 1/L]]).
   const Eigen::Vector3d p(0.4, -1.1, 2.5);
   Vector6 x = Vector6::Zero();
@@ -507,7 +507,7 @@ TEST(EkfTest, ZeroLengthTickAddsOnlyTheNoiseFloor) {
 }
 
 TEST(EkfTest, ResetAndFirstFix) {
-  // Reset: P = blkdiag(0.01², 0.01², 0.05², 0.005², 0.005², 0.02²) (MATH.md §7, §7.1 P₀).
+  // Reset: P = blkdiag(0.01², 0.01², 0.05², 0.005², 0.005², 0.02²) (docs/math.md §7, §7.1 P₀).
   Ekf ekf(EkfParams{}, kGeometry, kTick_s);
   ekf.Reset({1.0, 2.0, 3.5}, 5.0);  // h = 3.5 wraps to 3.5 − 2π
   EXPECT_TRUE(AngleNear(ekf.pose().h, 3.5, {.abs = 4 * kEps}));
@@ -538,7 +538,7 @@ TEST(EkfTest, ResetAndFirstFix) {
 // ------------------------------------------------------- consistency ----
 
 TEST(EkfTest, BiasModelConsistentOverFiftyRuns) {
-  // MATH.md §7 "NEES": over M = 50 runs the per-tick mean NEES lies in [2.36, 3.72] for 95 %
+  // docs/math.md §7 "NEES": over M = 50 runs the per-tick mean NEES lies in [2.36, 3.72] for 95 %
   // of ticks if consistent (ticks are correlated, so we ask ≥ 90 %); the mean NIS of N accepted
   // fixes is 3 ± 1.96·√(6/N) (N·NIS̄ ~ χ²_{3N}). Truth biases drawn from the prior.
   RunSpec spec;
@@ -569,7 +569,7 @@ TEST(EkfTest, BiasModelConsistentWithTheTargetsBiases) {
 
 TEST(EkfTest, BiasModelConsistentWithFiftyMsLatency) {
   // Fixes captured at t_{k−1} + 0.6 T (between ticks) and delivered 5 ticks (50 ms) later,
-  // fused at capture time (MATH.md §7.1 "Latency"): the same bands as on time.
+  // fused at capture time (docs/math.md §7.1 "Latency"): the same bands as on time.
   RunSpec spec;
   spec.delay_ticks = 5;
   spec.capture_fraction = 0.6;
@@ -581,7 +581,7 @@ TEST(EkfTest, BiasModelConsistentWithFiftyMsLatency) {
 }
 
 TEST(EkfTest, PoseModelConsistentWithNominalGeometry) {
-  // The 3-state filter of MATH.md §7 on a robot whose geometry is nominal (its assumption).
+  // The 3-state filter of docs/math.md §7 on a robot whose geometry is nominal (its assumption).
   RunSpec spec;
   spec.model = EkfModel::kPose;
   const Consistency c = MonteCarlo(spec, 50, 4000);
@@ -591,7 +591,7 @@ TEST(EkfTest, PoseModelConsistentWithNominalGeometry) {
 }
 
 TEST(EkfTest, StraightPathKeepsTheUnobservablePrior) {
-  // MATH.md §7.1 "Observability": on a straight line g is (to first order) unobservable —
+  // docs/math.md §7.1 "Observability": on a straight line g is (to first order) unobservable —
   // ∂Δh/∂g = (d̃_R − d̃_L)/L ≈ 0 — so P_gg keeps about its prior 0.02² = 4e-4, while a_L, a_R
   // shrink; NEES stays in band.
   RunSpec spec;
@@ -672,7 +672,7 @@ TEST(EkfTest, KidnapReinitialisesOnTheThirdFarFix) {
   EXPECT_EQ(o[2], FixOutcome::kReinitialized);
   EXPECT_EQ(r.ekf.counters().reinitialized, 1);
   EXPECT_EQ(r.ekf.counters().rejected, 2);
-  // x̂_pose = z exactly, P_pose = R_v, cross terms 0, biases kept (MATH.md §7.1).
+  // x̂_pose = z exactly, P_pose = R_v, cross terms 0, biases kept (docs/math.md §7.1).
   EXPECT_TRUE(Near(r.ekf.pose().x, moved.x, {.abs = 0.0}));
   EXPECT_TRUE(Near(r.ekf.pose().y, moved.y, {.abs = 0.0}));
   EXPECT_TRUE(Near(r.ekf.pose().h, moved.h, {.abs = 0.0}));
@@ -684,7 +684,7 @@ TEST(EkfTest, KidnapReinitialisesOnTheThirdFarFix) {
 }
 
 TEST(EkfTest, FirstFixAfterAThreeSecondGapIsAccepted) {
-  // MATH.md §7 "Gate": a 99 % gate rejected valid post-dropout fixes; 99.9 % must not. Over 20
+  // docs/math.md §7 "Gate": a 99 % gate rejected valid post-dropout fixes; 99.9 % must not. Over 20
   // seeds the first fix after 3 s without fixes is accepted, and P_pose has grown.
   int accepted = 0;
   double worst_nis = 0.0;
@@ -834,7 +834,7 @@ TEST(EkfTest, LateFixMatchesOnTimeFixWhenNoiseIsLinearInTravel) {
   EkfParams params;
   params.slip_k = 0.0;
   params.odometry_sigma0_m = 0.0;
-  params.odometry_k_m = 2e-6;  // MATH.md §7.1's alternative k_d
+  params.odometry_k_m = 2e-6;  // docs/math.md §7.1's alternative k_d
   for (double alpha : {0.3, 0.6, 1.0}) {
     SCOPED_TRACE(alpha);
     const SplitTick s = CompareSplitTick(params, alpha);

@@ -1,5 +1,5 @@
 // Tests of core/gain_design.h: the bandwidth schedule (docs/tuning.md), the
-// automatic bandwidth of MATH.md §10 P9 for the chapter's robot and for R0,
+// automatic bandwidth of docs/math.md §10 P9 for the chapter's robot and for R0,
 // each bound binding in its turn, and the predicted step against its closed
 // form.
 #include "core/gain_design.h"
@@ -19,7 +19,7 @@ namespace {
 
 using test::Near;
 
-// Robot R0 of MATH.md §10 (profiles/r0.yaml).
+// Robot R0 of docs/math.md §10 (profiles/r0.yaml).
 Params R0() {
   Params p;
   p.robot.mass_kg = 1.5;
@@ -62,7 +62,7 @@ TEST(GainDesignTest, ScheduleKeepsTheLateralPolesAtEverySpeed) {
   s.v_min_mps = 0.05;
   for (double v : {0.05, 0.1, 0.3, 0.5, 2.0, -0.3}) {
     const TrackingGains g = GainsAt(s, v);
-    // s² + K_h s + K_y v² = s² + 2ζω_n s + ω_n² (MATH.md §2 linearisation).
+    // s² + K_h s + K_y v² = s² + 2ζω_n s + ω_n² (docs/math.md §2 linearisation).
     EXPECT_TRUE(Near(g.ky * v * v, 36.0, {.rel = 1e-15})) << v;
     EXPECT_EQ(g.kh, 2.0 * 0.8 * 6.0);
     EXPECT_EQ(g.kx, 2.0);
@@ -128,7 +128,7 @@ TEST(GainDesignTest, AutoForR0FollowsMath10P9) {
 
 TEST(GainDesignTest, AutoForTheChaptersRobotIsTheChaptersTuning) {
   // rac (the defaults): a_m = 6 → ω_n = 1.2 rad/s, i.e. K_y = 36 at 0.2 m/s and
-  // K_h = 2.4, MATH.md §2's critical default; K_x = 0.4.
+  // K_h = 2.4, docs/math.md §2's critical default; K_x = 0.4.
   Params p;
   p.planner.speed_mps = 0.2;
   const GainDesign d = DesignGains(p, {});
@@ -140,7 +140,7 @@ TEST(GainDesignTest, AutoForTheChaptersRobotIsTheChaptersTuning) {
   EXPECT_EQ(d.schedule.v_min_mps, 0.1);
   p.planner.speed_mps = 0.06;  // the 5 cm/s floor
   EXPECT_EQ(DesignGains(p, {}).schedule.v_min_mps, 0.05);
-  // MATH.md §4: the chapter's motors give 0.244 N → 0.41 m/s² on 0.6 kg (with
+  // docs/math.md §4: the chapter's motors give 0.244 N → 0.41 m/s² on 0.6 kg (with
   // the wheels' inertia in m_e a little less); limits.accel_max = 0.3 is within.
   EXPECT_NEAR(d.capability.accel_motor_mps2, 0.244 / 0.6, 0.01);
 }
@@ -186,7 +186,7 @@ TEST(GainDesignTest, EachBoundBindsInItsTurnAndConfiguredValuesWin) {
 }
 
 TEST(GainDesignTest, PredictedStepMatchesTheClosedForm) {
-  // Critical damping (MATH.md §2): y = [y₀ + (v h₀ + σ y₀) t] e^{−σt}, σ = ω_n,
+  // Critical damping (docs/math.md §2): y = [y₀ + (v h₀ + σ y₀) t] e^{−σt}, σ = ω_n,
   // peak |ω_c − ω_r| at t = 0: K_y v y₀ + K_h h₀ (here y₀ = 2 cm, h₀ = 0).
   Params p = R0();
   p.controller.bandwidth = 4.0;

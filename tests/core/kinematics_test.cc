@@ -1,5 +1,5 @@
-// Tests of core/kinematics.h and WrapAngle (core/types.h). MATH.md §1, §2.
-// Every expected value is derived in a comment from MATH.md; tolerances say
+// Tests of core/kinematics.h and WrapAngle (core/types.h). docs/math.md §1, §2.
+// Every expected value is derived in a comment from docs/math.md; tolerances say
 // why they are what they are (tests/core/test_util.h).
 #include "core/kinematics.h"
 
@@ -18,12 +18,12 @@ using test::AngleNear;
 using test::kEps;
 using test::Near;
 
-constexpr DriveGeometry kChapterGeometry{0.025, 0.07};  // R = 25 mm, L = 70 mm (MATH.md §4)
+constexpr DriveGeometry kChapterGeometry{0.025, 0.07};  // R = 25 mm, L = 70 mm (docs/math.md §4)
 
 // ------------------------------------------------------------ wheels ----
 
 TEST(KinematicsTest, ForwardKinematicsHandComputed) {
-  // MATH.md §1: v = R(ω_R + ω_L)/2, ω = R(ω_R − ω_L)/L.
+  // docs/math.md §1: v = R(ω_R + ω_L)/2, ω = R(ω_R − ω_L)/L.
   // ω_L = 10, ω_R = 20 rad/s: v = 0.025·30/2 = 0.375 m/s, ω = 0.025·10/0.07 = 3.571428571428571
   // rad/s. Tolerance: a few roundings of O(1) values, 4 ulp.
   const Twist2 t = BodyTwistFromWheels(kChapterGeometry, {.left = 10.0, .right = 20.0});
@@ -40,7 +40,7 @@ TEST(KinematicsTest, ForwardKinematicsHandComputed) {
 }
 
 TEST(KinematicsTest, InverseKinematicsHandComputed) {
-  // MATH.md §1: ω_{R,L} = (v ± ωL/2)/R. v = 0.3 m/s, ω = 2 rad/s, ωL/2 = 0.07 m/s:
+  // docs/math.md §1: ω_{R,L} = (v ± ωL/2)/R. v = 0.3 m/s, ω = 2 rad/s, ωL/2 = 0.07 m/s:
   // ω_R = 0.37/0.025 = 14.8 rad/s, ω_L = 0.23/0.025 = 9.2 rad/s (4 ulp, as above).
   const WheelPair<double> w = WheelRatesFromTwist(kChapterGeometry, {.v = 0.3, .w = 2.0});
   EXPECT_TRUE(Near(w.right, 14.8, {.rel = 4 * kEps}));
@@ -95,7 +95,7 @@ TEST(KinematicsTest, SincSeriesBranchIsContinuousWithTheDirectOne) {
 
 // ------------------------------------------------------- integration ----
 
-// The closed-form arc of ẋ = v cos h, ẏ = v sin h, ḣ = ω (MATH.md §2) with
+// The closed-form arc of ẋ = v cos h, ẏ = v sin h, ḣ = ω (docs/math.md §2) with
 // constant (v, ω ≠ 0), computed in long double so that the v/ω factor does
 // not lose digits for small ω:
 //   x(t) = x₀ + (v/ω)(sin(h₀ + ωt) − sin h₀), y(t) = y₀ − (v/ω)(cos(h₀ + ωt) − cos h₀).
@@ -235,7 +235,7 @@ TEST(WrapAngleTest, RangeIdempotenceAndPeriodicity) {
   for (int i = 0; i < 100000; ++i) {
     const double a = angle(rng);
     const double w = WrapAngle(a);
-    // MATH.md §1: wrap(a) ∈ [−π, π).
+    // docs/math.md §1: wrap(a) ∈ [−π, π).
     ASSERT_GE(w, -kPi) << a;
     ASSERT_LT(w, kPi) << a;
     // Idempotent: for w ∈ [−π, π), (w + π)/2π ∈ [0, 1) and floor is 0: exact.

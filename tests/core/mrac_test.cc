@@ -1,17 +1,17 @@
-// Tests of core/mrac.h: MATH.md §5 with §10 P3–P7, on a reduced plant
-// simulated here (θ₁*v̇ + θ₂*v = F, θ₃*ω̇ + θ₄*ω = M, MATH.md §5).
+// Tests of core/mrac.h: docs/math.md §5 with §10 P3–P7, on a reduced plant
+// simulated here (θ₁*v̇ + θ₂*v = F, θ₃*ω̇ + θ₄*ω = M, docs/math.md §5).
 //
-// Robot R0 of MATH.md §10 (numbers used throughout):
+// Robot R0 of docs/math.md §10 (numbers used throughout):
 //   m = 1.5 kg, I = 6e−3 kg·m², R = 0.03 m, L = 0.15 m, J_w = 0, d_v = d_ω = 0;
 //   motors N = 20, k_M = k_E = 0.015 N·m/A, R_a = 15 Ω, η = 1, b_w = 0, so
 //   b_e = ηN²k_M k_E/R_a = 400·2.25e−4/15 = 6e−3 N·m·s and
 //   θ nominal = (1.5, 2·6e−3/0.03², 6e−3, 6e−3·0.15²/(2·0.03²)) = (1.5, 13.333, 0.006, 0.075)
-//   (MATH.md §10's reference values). Driver: I_max = V_s/R_a = 0.8 A,
+//   (docs/math.md §10's reference values). Driver: I_max = V_s/R_a = 0.8 A,
 //   k_i = 1/k_M = 66.67 A/(N·m), so |τ_w| saturates at 0.24 N·m (F_max = 16 N).
 //   P8: T_c = 10 ms, a_m = 30 s⁻¹, K_v = 60 N·s/m, K_ω = 0.24 N·m·s;
 //   A_v = 5 m/s², A_ω = 64 rad/s² (P1: ≥ 1.2·A_r = 4.8, ≥ 1.2·2A_r/L = 64).
 //   ε from P6's rule ε_i = (K + θ_damp)/(τ_a E[φ_i²]), τ_a = 1 s, with E[φ²]
-//   over MATH.md §5's exciting reference v_r = 0.2 + 0.08 sin 0.6t,
+//   over docs/math.md §5's exciting reference v_r = 0.2 + 0.08 sin 0.6t,
 //   ω_r = 0.9 sin 0.35t:
 //     E[a_v²] = (0.08·0.6)²/2 = 1.152e−3      → ε₁ = 73.333/1.152e−3 = 63 657
 //     E[v²]   = 0.2² + 0.08²/2 = 0.0432        → ε₂ = 73.333/0.0432   = 1 697.5
@@ -78,7 +78,7 @@ MracParams R0Params(bool adaptive = true) {
   return MakeMracParams(r.robot, r.motor, r.limits, r.controller);
 }
 
-// MATH.md §5 reference (the ghost's own): v_r, ω_r and their values one tick ahead.
+// docs/math.md §5 reference (the ghost's own): v_r, ω_r and their values one tick ahead.
 double RefV(double t) { return 0.2 + 0.08 * std::sin(0.6 * t); }
 double RefW(double t) { return 0.9 * std::sin(0.35 * t); }
 
@@ -96,7 +96,7 @@ double AdvanceFirstOrder(double a, double b, double u, double dt, double* x) {
 }
 
 // The reduced plant, integrated in 1 ms substeps (the 1 kHz plant of
-// MATH.md §10) between control ticks with zero-order-hold F, M; the measured
+// docs/math.md §10) between control ticks with zero-order-hold F, M; the measured
 // speeds are the averages over the tick.
 struct Plant {
   MracTheta star;
@@ -173,12 +173,12 @@ TEST(MracTest, NominalThetaOfR0AndDefaults) {
   EXPECT_TRUE(Near(th[1], 40.0 / 3.0, {.rel = 1e-12}));
   EXPECT_TRUE(Near(th[2], 6e-3, {.rel = 1e-12}));
   EXPECT_TRUE(Near(th[3], 0.075, {.rel = 1e-12}));
-  // Defaults (MATH.md §4): b_e = 3.71²·2.0534e−3²/30 = 1.9345e−6 N·m·s;
+  // Defaults (docs/math.md §4): b_e = 3.71²·2.0534e−3²/30 = 1.9345e−6 N·m·s;
   // θ₁ = 0.6 + 2·2e−6/0.025² = 0.6064; θ₂ = 0.2 + 2·b_e/0.025² = 0.206190;
   // θ₃ = 6e−4 + 2e−6·0.07²/(2·0.025²) = 6.0784e−4; θ₄ = 2e−4 + b_e·0.07²/(2·0.025²) = 2.07583e−4.
   const double b_e = 3.71 * 3.71 * 2.0534e-3 * 2.0534e-3 / 30.0;
   const MracTheta d = MracThetaFromModel(RobotParams{}, MotorParams{});
-  EXPECT_TRUE(Near(b_e, 1.93e-6, {.abs = 0.005e-6}));  // MATH.md's 3 digits
+  EXPECT_TRUE(Near(b_e, 1.93e-6, {.abs = 0.005e-6}));  // docs/math.md's 3 digits
   EXPECT_TRUE(Near(d[0], 0.6064, {.rel = 1e-12}));
   EXPECT_TRUE(Near(d[1], 0.2 + 2.0 * b_e / 6.25e-4, {.rel = 1e-12}));
   EXPECT_TRUE(Near(d[2], 6e-4 + 2e-6 * 0.0049 / 1.25e-3, {.rel = 1e-12}));
@@ -188,7 +188,7 @@ TEST(MracTest, NominalThetaOfR0AndDefaults) {
 TEST(MracTest, ParamsBoundsAndValidation) {
   R0 r = MakeR0();
   MracParams p = MakeMracParams(r.robot, r.motor, r.limits, r.controller);
-  // Default box: [0.25, 4]× for θ₁, θ₃; [0, 4]× for θ₂, θ₄ (MATH.md §5).
+  // Default box: [0.25, 4]× for θ₁, θ₃; [0, 4]× for θ₂, θ₄ (docs/math.md §5).
   EXPECT_TRUE(Near(p.theta_min[0], 0.375, {.rel = 1e-15}));
   EXPECT_TRUE(Near(p.theta_max[0], 6.0, {.rel = 1e-15}));
   EXPECT_EQ(p.theta_min[1], 0.0);
@@ -212,7 +212,7 @@ TEST(MracTest, ParamsBoundsAndValidation) {
   EXPECT_THROW(MakeMracParams(r.robot, r.motor, r.limits, r.controller), std::invalid_argument);
 }
 
-// MATH.md §5 verification, in R0 (§10) form: every θ̂ within 10 % of θ* by 15 s
+// docs/math.md §5 verification, in R0 (§10) form: every θ̂ within 10 % of θ* by 15 s
 // for (m, I) ∈ {0.5, 1.5}² × nominal, and adaptation off ≥ 5× the error RMS.
 TEST(MracTest, ConvergesOnExcitingReferenceAndBeatsFixedGains) {
   const MracParams on = R0Params(true);
@@ -241,7 +241,7 @@ TEST(MracTest, ConvergesOnExcitingReferenceAndBeatsFixedGains) {
   }
 }
 
-// Lyapunov W (MATH.md §5) along a fine-step version of the loop. MATH.md §5
+// Lyapunov W (docs/math.md §5) along a fine-step version of the loop. docs/math.md §5
 // proves Ẇ = −(K_v+θ₂*)e_v² − (K_ω+θ₄*)e_ω² ≤ 0 when: the plant is exactly
 // θ₁*v̇ + θ₂*v = F (constant θ*, no disturbance, noise or quantisation), F and M
 // are applied as commanded (no duty clamp), e is measured without delay, the
@@ -260,7 +260,7 @@ LyapunovRun RunLyapunov(double T) {
   MracParams p = R0Params(true);
   p.period_s = T;
   p.normalisation_time_s = 0.0;
-  // W is the Lyapunov function of MATH.md §5's law: the plain gradient on e
+  // W is the Lyapunov function of docs/math.md §5's law: the plain gradient on e
   // and φ. The adaptation filter τ_f (a noise measure of the discrete loop)
   // is off here; its own test is AdaptationFilterRemovesTheQuantisationBias.
   p.adaptation_filter_s = 0.0;
@@ -305,7 +305,7 @@ LyapunovRun RunLyapunov(double T) {
   return r;
 }
 
-// Lyapunov W (MATH.md §5) along fine-step versions of the loop. MATH.md §5
+// Lyapunov W (docs/math.md §5) along fine-step versions of the loop. docs/math.md §5
 // proves Ẇ = −(K_v+θ₂*)e_v² − (K_ω+θ₄*)e_ω² ≤ 0 when: the plant is exactly
 // θ₁*v̇ + θ₂*v = F (constant θ*, no disturbance, noise or quantisation), F and M
 // are applied as commanded (no duty clamp), e is measured without delay, the

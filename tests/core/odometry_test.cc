@@ -1,4 +1,4 @@
-// Encoder processing on hand-derived counts (MATH.md §6) and midpoint odometry.
+// Encoder processing on hand-derived counts (docs/math.md §6) and midpoint odometry.
 #include "core/odometry.h"
 
 #include <cmath>
@@ -31,7 +31,7 @@ TEST(OdometryTest, HandDerivedCounts) {
   const double dphi_l = kTwoPi * 760 / 7598.08, dphi_r = kTwoPi * 1520 / 7598.08;
   EXPECT_TRUE(Near(m.angle_rad.left, dphi_l, {.rel = 1e-12}));
   EXPECT_TRUE(Near(m.angle_rad.right, dphi_r, {.rel = 1e-12}));
-  // d_j = R Δφ_j: 2.067e−5 m per count (MATH.md §6): 0.0157119 m and 0.0314239 m.
+  // d_j = R Δφ_j: 2.067e−5 m per count (docs/math.md §6): 0.0157119 m and 0.0314239 m.
   EXPECT_TRUE(Near(m.distance_m.left / 760, 2.0673e-5, {.rel = 1e-4}));
   EXPECT_TRUE(Near(m.distance_m.left, 0.025 * dphi_l, {.rel = 1e-12}));
   // Δd = (d_L + d_R)/2; Δh = (d_R − d_L)/L (errata 19: right minus left).

@@ -1,5 +1,5 @@
 // Tests of PathSpeedProfile (core/path_profile.h): the pointwise limits of
-// MATH.md §9, the acceleration bound, rest at both ends, the trapezoid on a
+// docs/math.md §9, the acceleration bound, rest at both ends, the trapezoid on a
 // straight path, the turn-rate limit on a tight circle, the final brake ramp.
 #include "core/path_profile.h"
 

@@ -1,4 +1,4 @@
-// Planner geometry and profiles (MATH.md §3, §9, §10 P1–P2). Expected values
+// Planner geometry and profiles (docs/math.md §3, §9, §10 P1–P2). Expected values
 // are derived in the comments from the configured ramps.
 #include "core/planner.h"
 
@@ -267,7 +267,7 @@ TEST(PlannerTest, LeashStopsTheGhostWhenTheRobotDoesNotFollow) {
   Command c = SetVelocity(0.3, 0.0);
   ASSERT_TRUE(planner.Accept(c, {}, 0.0));
   // The robot stays at the origin (a blocked robot): the ghost slows from
-  // x_e = x_l and stands still by x_e = 2 x_l (MATH.md §3), plus the slew of
+  // x_e = x_l and stands still by x_e = 2 x_l (docs/math.md §3), plus the slew of
   // the leash rate (0.5 s at up to 0.3 m/s) and the ramp.
   for (int k = 0; k < 2000; ++k) {
     const Reference& r = planner.Step(k * 0.01, {});

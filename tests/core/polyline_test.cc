@@ -1,5 +1,5 @@
 // Tests of PolylineTracker (core/polyline.h): signs, ends, vertices, and the
-// forward-window search through a figure-eight's crossing (MATH.md §9).
+// forward-window search through a figure-eight's crossing (docs/math.md §9).
 #include "core/polyline.h"
 
 #include <gtest/gtest.h>

@@ -1,5 +1,5 @@
 // Tests of core/pose_error.h: the Kanayama pose error and the Lyapunov
-// function of the tracking law. MATH.md §2. Expected values derived in comments.
+// function of the tracking law. docs/math.md §2. Expected values derived in comments.
 #include "core/pose_error.h"
 
 #include <gtest/gtest.h>
@@ -22,7 +22,7 @@ using test::Near;
 constexpr test::Tolerance kUlps{.abs = 1e-15};
 
 TEST(PoseErrorTest, HandComputedCases) {
-  // MATH.md §2: Δ = reference − robot, x_e = cΔx + sΔy, y_e = −sΔx + cΔy,
+  // docs/math.md §2: Δ = reference − robot, x_e = cΔx + sΔy, y_e = −sΔx + cΔy,
   // h_e = wrap(h_r − h), c, s of the robot's heading.
 
   // Robot at the origin facing +x: the error is Δ itself.
@@ -39,7 +39,7 @@ TEST(PoseErrorTest, HandComputedCases) {
   EXPECT_TRUE(Near(e.h, 0.3, kUlps));
 
   // Same robot, reference at (0, 2): Δ = (−1, 0), x_e = 0, y_e = −1·(−1) = +1:
-  // to the robot's left (robot frame y points left, MATH.md §1).
+  // to the robot's left (robot frame y points left, docs/math.md §1).
   e = ComputePoseError({1, 2, kPi / 2}, {0, 2, kPi / 2});
   EXPECT_TRUE(Near(e.x, 0.0, kUlps));
   EXPECT_TRUE(Near(e.y, 1.0, kUlps));
@@ -107,7 +107,7 @@ TEST(PoseErrorTest, InvariantUnderACommonRigidTransform) {
 }
 
 TEST(TrackingLyapunovTest, ZeroAtZeroErrorAndPositiveElsewhere) {
-  // V = ½(x_e² + y_e²) + (1 − cos h_e)/K_y (MATH.md §2): V(0) = ½·0 + (1 − 1)/K_y = 0 exactly.
+  // V = ½(x_e² + y_e²) + (1 − cos h_e)/K_y (docs/math.md §2): V(0) = ½·0 + (1 − 1)/K_y = 0 exactly.
   EXPECT_EQ(TrackingLyapunov({0, 0, 0}, 36.0), 0.0);
   EXPECT_EQ(TrackingLyapunov({0, 0, 0}, 120.0), 0.0);
   std::mt19937_64 rng(0x5eed'0102);
@@ -123,7 +123,7 @@ TEST(TrackingLyapunovTest, HandComputedValues) {
   //   = 0.00125 + 0.02777… = 0.029027777…; cos(π/2) ≈ 6e-17 shifts it by ~2e-18.
   EXPECT_TRUE(
       Near(TrackingLyapunov({0.03, 0.04, kPi / 2}, 36.0), 0.00125 + 1.0 / 36.0, {.rel = 4 * kEps}));
-  // The region-of-attraction bound 2/K_y (MATH.md §2) is V at h_e = ±π with no
+  // The region-of-attraction bound 2/K_y (docs/math.md §2) is V at h_e = ±π with no
   // position error: (1 − cos π)/K_y = 2/K_y (cos kPi = −1 exactly in doubles).
   EXPECT_TRUE(Near(TrackingLyapunov({0, 0, -kPi}, 36.0), 2.0 / 36.0, {.rel = 2 * kEps}));
   // Position only: ½(0.01² + 0.01²) = 1e-4.

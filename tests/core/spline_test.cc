@@ -1,5 +1,5 @@
 // Tests of PathSpline (core/spline.h): interpolation, C² continuity, arc-length
-// parametrisation, accuracy on a circle and on a figure-eight (MATH.md §9),
+// parametrisation, accuracy on a circle and on a figure-eight (docs/math.md §9),
 // input validation, no allocation.
 #include "core/spline.h"
 
@@ -296,7 +296,7 @@ TEST(PathSplineTest, FigureEightWithinOneMicrometreOfTheTrueCurve) {
     worst_distance = std::max(worst_distance, distance);
     worst_heading = std::max(worst_heading, std::abs(WrapAngle(p.pose.h - true_heading)));
   }
-  // MATH.md §9: within 1 µm of the true curve.
+  // docs/math.md §9: within 1 µm of the true curve.
   EXPECT_LT(worst_distance, 1e-6);
   // Heading error of a cubic spline is O(h³ c'''') ≈ 1e-5 rad at 2 cm spacing.
   EXPECT_LT(worst_heading, 1e-4);

@@ -1,4 +1,4 @@
-// Supervisor arrival logic (MATH.md §3): distance, pass-by, per-point
+// Supervisor arrival logic (docs/math.md §3): distance, pass-by, per-point
 // tolerances, unconfirmed targets and the arrival timeout.
 #include "core/supervisor.h"
 

@@ -52,7 +52,7 @@ inline ::testing::AssertionResult Near(double actual, double expected, Tolerance
   return internal::Report(diff <= bound, "Near", actual, expected, diff, bound);
 }
 
-/// Like Near, on the wrapped difference wrap(actual − expected) (MATH.md §1), so
+/// Like Near, on the wrapped difference wrap(actual − expected) (docs/math.md §1), so
 /// that −π and π (or 0 and 2π) compare equal. Relative bounds use |expected|.
 inline ::testing::AssertionResult AngleNear(double actual_rad, double expected_rad, Tolerance tol) {
   const double diff = std::abs(WrapAngle(actual_rad - expected_rad));

@@ -1,6 +1,6 @@
-// Tests of core/tracking_law.h: the Kanayama law (MATH.md §2), its
+// Tests of core/tracking_law.h: the Kanayama law (docs/math.md §2), its
 // linearisation, stability and worked examples, and the wheel-speed
-// saturation (MATH.md §9). Expected values are derived in comments.
+// saturation (docs/math.md §9). Expected values are derived in comments.
 #include "core/tracking_law.h"
 
 #include <gtest/gtest.h>
@@ -28,8 +28,8 @@ using test::Near;
 using Complex = std::complex<double>;
 
 constexpr TrackingGains kCaseA{
-    .kx = 1.0, .ky = 36.0, .kh = 2.4};  // MATH.md §2, critical at 0.2 m/s
-constexpr TrackingGains kCaseB{.kx = 0.1, .ky = 120.0, .kh = 2.4};  // MATH.md §2, underdamped
+    .kx = 1.0, .ky = 36.0, .kh = 2.4};  // docs/math.md §2, critical at 0.2 m/s
+constexpr TrackingGains kCaseB{.kx = 0.1, .ky = 120.0, .kh = 2.4};  // docs/math.md §2, underdamped
 constexpr double kVr = 0.2;                                         // [m/s] worked examples
 
 // "%.5e" text for RecordProperty (measured values land in the XML report).
@@ -42,7 +42,7 @@ std::string Sci(double value) {
 // ------------------------------------------------------------ the law ----
 
 TEST(TrackingLawTest, ChapterFormHandComputed) {
-  // MATH.md §2: v_c = v_r cos h_e + K_x x_e; ω_c = ω_r + K_y v_r y_e + K_h sin h_e.
+  // docs/math.md §2: v_c = v_r cos h_e + K_x x_e; ω_c = ω_r + K_y v_r y_e + K_h sin h_e.
   // e = (0.01, 0.02, 0.1), (v_r, ω_r) = (0.2, 0.5), gains of case A:
   //   v_c = 0.2·cos 0.1 + 0.01 = 0.2·0.995004165278026 + 0.01 = 0.209000833055605
   //   ω_c = 0.5 + 36·0.2·0.02 + 2.4·sin 0.1 = 0.5 + 0.144 + 2.4·0.0998334166468282
@@ -81,7 +81,7 @@ TEST(TrackingLawTest, KanayamaFormEqualsChapterFormWhenKThetaVrEqualsKh) {
 
 // ------------------------------------------------- closed-loop simulation ----
 
-// The nonlinear closed loop of MATH.md §2: a ghost moves by unicycle
+// The nonlinear closed loop of docs/math.md §2: a ghost moves by unicycle
 // kinematics with constant (v_r, ω_r) from `ghost0`; the robot starts so that
 // its error in its own frame is e₀ and is integrated with IntegrateUnicycle
 // at dt = 1 ms; the law (chapter form, no clamps) is evaluated every
@@ -140,7 +140,7 @@ TEST(ClosedLoopTest, StartPoseHasTheRequestedError) {
 
 // ------------------------------------------ worked example A: linearised ----
 
-// Linearisation about a straight line (MATH.md §2), state (x_e, y_e, h_e):
+// Linearisation about a straight line (docs/math.md §2), state (x_e, y_e, h_e):
 //   ẋ_e = −K_x x_e, ẏ_e = v_r h_e, ḣ_e = −K_y v_r y_e − K_h h_e.
 Eigen::Matrix3d StraightLineMatrix(const TrackingGains& g, double vr) {
   Eigen::Matrix3d a;
@@ -150,7 +150,7 @@ Eigen::Matrix3d StraightLineMatrix(const TrackingGains& g, double vr) {
   return a;
 }
 
-// The circle matrix of MATH.md §2 (constant ω_r):
+// The circle matrix of docs/math.md §2 (constant ω_r):
 //   A = [[−K_x, ω_r, 0], [−ω_r, 0, v_r], [0, −K_y v_r, −K_h]].
 Eigen::Matrix3d CircleMatrix(const TrackingGains& g, double vr, double wr) {
   Eigen::Matrix3d a;
@@ -173,7 +173,7 @@ Eigen::Vector3d IntegrateLinear(const Eigen::Matrix3d& a, Eigen::Vector3d e, dou
   return e;
 }
 
-// Closed forms of MATH.md §2 (σ = K_h/2, ẏ(0) = v_r h₀):
+// Closed forms of docs/math.md §2 (σ = K_h/2, ẏ(0) = v_r h₀):
 //   x_e = x₀e^{−K_x t};
 //   critical:     y_e = [y₀ + (v_r h₀ + σy₀)t]e^{−σt};
 //   underdamped:  y_e = e^{−σt}[y₀ cos ω_d t + ((v_r h₀ + σy₀)/ω_d) sin ω_d t];
@@ -238,8 +238,8 @@ TEST(WorkedExampleTest, CaseBLinearClosedFormMatchesTable) {
 // ------------------------------------------ worked example A: nonlinear ----
 
 TEST(WorkedExampleTest, CaseANonlinearAtOneMillisecond) {
-  // MATH.md §2 table, "Nonlinear sim, 1 ms (verified)": 1.3629e−3, 3.0349e−3,
-  // −1.2832e−2. Tolerance from MATH.md §2 "Tests": 3 % or 1e−4 absolute.
+  // docs/math.md §2 table, "Nonlinear sim, 1 ms (verified)": 1.3629e−3, 3.0349e−3,
+  // −1.2832e−2. Tolerance from docs/math.md §2 "Tests": 3 % or 1e−4 absolute.
   ClosedLoop loop;
   loop.e0 = {0.01, 0.01, 0.0};
   loop.control_steps = 1;
@@ -264,9 +264,9 @@ TEST(WorkedExampleTest, CaseANonlinearAtOneMillisecond) {
 }
 
 TEST(WorkedExampleTest, CaseANonlinearAt52Milliseconds) {
-  // Control period T_c = 52 ms (MATH.md §1) with zero-order hold, plant at
-  // 1 ms. MATH.md §2 table, 52 ms column: 1.3246e−3, 3.0002e−3, −1.2781e−2;
-  // tolerance 10 % (MATH.md §2 "Tests").
+  // Control period T_c = 52 ms (docs/math.md §1) with zero-order hold, plant at
+  // 1 ms. docs/math.md §2 table, 52 ms column: 1.3246e−3, 3.0002e−3, −1.2781e−2;
+  // tolerance 10 % (docs/math.md §2 "Tests").
   ClosedLoop loop;
   loop.e0 = {0.01, 0.01, 0.0};
   loop.control_steps = 52;
@@ -294,7 +294,7 @@ TEST(WorkedExampleTest, LogXeDecaysWithSlopeMinusKx) {
   // Closed loop: ẋ_e = ω y_e − v + v_r cos h_e = ω y_e − K_x x_e (v = v_c), so
   // apart from the second-order ω y_e term, ln|x_e| falls with slope −K_x.
   // Least-squares fit of ln|x_e| against t over 0.5–3 s of the 1 ms
-  // nonlinear simulation; MATH.md §2 asks for −K_x within 2 %.
+  // nonlinear simulation; docs/math.md §2 asks for −K_x within 2 %.
   for (const TrackingGains gains : {kCaseA, TrackingGains{.kx = 0.5, .ky = 36.0, .kh = 2.4},
                                     TrackingGains{.kx = 2.0, .ky = 90.0, .kh = 2.4}}) {
     ClosedLoop loop;
@@ -330,7 +330,7 @@ TEST(WorkedExampleTest, LogXeDecaysWithSlopeMinusKx) {
 
 TEST(WorkedExampleTest, LyapunovIsNonIncreasingInsideTheRegionOfAttraction) {
   // V = ½(x_e² + y_e²) + (1 − cos h_e)/K_y has V̇ = −K_x x_e² − (K_h/K_y)sin²h_e ≤ 0
-  // for any v_r, ω_r (MATH.md §2). In the 1 ms zero-order-hold simulation the
+  // for any v_r, ω_r (docs/math.md §2). In the 1 ms zero-order-hold simulation the
   // law is re-evaluated every step, so per step ΔV = ∫V̇ + O(h²·|e|²·gain²):
   // allow an increase of at most 1e-6·V (h² = 1e-6, gains² ~ 1–10, |e|² ~ V).
   // Start from several errors with V(0) < 2/K_y, on a line, reversing and on
@@ -395,7 +395,7 @@ std::vector<Complex> Eigenvalues(const Eigen::Matrix3d& a) {
 }
 
 TEST(EigenvalueTest, StraightLineEigenvaluesAreMinusKxAndTheQuadraticsRoots) {
-  // MATH.md §2: eigenvalues −K_x and λ = −K_h/2 ± √(K_h²/4 − K_y v_r²), the
+  // docs/math.md §2: eigenvalues −K_x and λ = −K_h/2 ± √(K_h²/4 − K_y v_r²), the
   // roots of s² + K_h s + K_y v_r² (the lower-right 2×2 block's
   // characteristic polynomial; the x_e row is decoupled).
   struct Case {
@@ -409,7 +409,7 @@ TEST(EigenvalueTest, StraightLineEigenvaluesAreMinusKxAndTheQuadraticsRoots) {
       {kCaseB, -0.2},            // underdamped
       {{0.1, 20.0, 2.4}, 0.2},   // chapter gains, ζ = 1.34: overdamped
       {{0.1, 90.0, 2.4}, 0.2},   // ζ = 0.63
-      {{2.0, 36.0, 12.0}, 1.0},  // R0-like (MATH.md §10 P9): ω_n = 6, ζ = 1
+      {{2.0, 36.0, 12.0}, 1.0},  // R0-like (docs/math.md §10 P9): ω_n = 6, ζ = 1
       {{1.0, 36.0, 2.4}, 0.05},  // slow reference: ζ = 4, overdamped
   };
   for (const Case& c : cases) {
@@ -426,7 +426,7 @@ TEST(EigenvalueTest, StraightLineEigenvaluesAreMinusKxAndTheQuadraticsRoots) {
     // for either sign of v_r.
     for (const Complex& l : got) EXPECT_LT(l.real(), 0.0);
   }
-  // Case B, as printed in MATH.md §2: −0.1 and −1.2 ± 1.8330j (4 decimals).
+  // Case B, as printed in docs/math.md §2: −0.1 and −1.2 ± 1.8330j (4 decimals).
   EXPECT_TRUE(SameRoots(Eigenvalues(StraightLineMatrix(kCaseB, kVr)),
                         {Complex(-0.1, 0), Complex(-1.2, 1.8330), Complex(-1.2, -1.8330)}, 0.5e-4));
   // Critical damping: K_y = K_h²/(4v_r²) = 5.76/0.16 = 36 gives ζ = K_h/(2|v_r|√K_y) = 1.
@@ -434,7 +434,7 @@ TEST(EigenvalueTest, StraightLineEigenvaluesAreMinusKxAndTheQuadraticsRoots) {
 }
 
 TEST(EigenvalueTest, CircleMatrixMatchesItsCharacteristicPolynomial) {
-  // MATH.md §2: det(sI − A) = (s+K_x)(s² + K_h s + K_y v_r²) + ω_r²(s + K_h)
+  // docs/math.md §2: det(sI − A) = (s+K_x)(s² + K_h s + K_y v_r²) + ω_r²(s + K_h)
   //   = s³ + c₂s² + c₁s + c₀ with c₂ = K_x + K_h, c₁ = K_y v_r² + K_x K_h + ω_r²,
   //     c₀ = K_x K_y v_r² + ω_r² K_h.
   // By Vieta: Σλ = −c₂, Σλᵢλⱼ = c₁, Πλ = −c₀; and p(λ) = 0 at each eigenvalue.
@@ -468,7 +468,7 @@ TEST(EigenvalueTest, CircleMatrixMatchesItsCharacteristicPolynomial) {
 }
 
 TEST(EigenvalueTest, CircleMatrixIsTheJacobianOfTheClosedLoopErrorDynamics) {
-  // The nonlinear error dynamics (MATH.md §2) with (v, ω) from TrackingLaw:
+  // The nonlinear error dynamics (docs/math.md §2) with (v, ω) from TrackingLaw:
   //   ẋ_e = ω y_e − v + v_r cos h_e, ẏ_e = −ω x_e + v_r sin h_e, ḣ_e = ω_r − ω.
   // Their Jacobian at e = 0 must be the circle matrix: this ties the matrix
   // used above to the code. Central differences with step 1e-6: truncation
@@ -627,7 +627,7 @@ TEST(LimitTwistTest, FlagsAreExactAtTheVelocityLimit) {
 }
 
 TEST(LimitTwistTest, RandomCommandsRespectEveryLimitAndKeepSigns) {
-  // Over the default geometry, robot R0 of MATH.md §10 (R = 30 mm, L = 0.15 m)
+  // Over the default geometry, robot R0 of docs/math.md §10 (R = 30 mm, L = 0.15 m)
   // and random ones; ω_max below and above the wheels' 2Rω_w,max/L.
   std::mt19937_64 rng(0x5eed'0202);
   std::uniform_real_distribution<double> speed(-2.0, 2.0), turn(-60.0, 60.0);

@@ -14,7 +14,7 @@ citations: every repository path cited in the docs and in code comments
 `profiles/...`, relative to the repository root) exists; every markdown link
 and image in README.md and docs/**/*.md (relative to the page) exists, and so
 does its #anchor; nothing cites a design file that is not in the repository
-(DESIGN.md, STYLE.md, BOARD.md, MATH.md: the math is docs/math.md) or a
+(DESIGN.md, STYLE.md, BOARD.md, docs/math.md: the math is docs/math.md) or a
 folder outside it (../shared).
 
 selftest: plants each kind of bad text in a scratch tree and checks that both

@@ -151,7 +151,7 @@ TEST(ChapterScenarios, BlockedWheelAndCoveredCodeThenTheRobotResumesItsLine) {
   EXPECT_GT(turned, 1.0);
   EXPECT_GT(r.max_cross_track_m, 0.03);
   // Back within 1.5 cm of its line from 2 s after the blackout (the ghost
-  // waited on its leash, MATH.md §3) until the halt.
+  // waited on its leash, docs/math.md §3) until the halt.
   EXPECT_LT(worst_late, 0.015);
   EXPECT_EQ(fused_blind, 0);  // blind
   // Odometry alone for 3 s, at most 0.9 m at 0.3 m/s: within 5 mm, 0.5 % of
@@ -223,7 +223,7 @@ TEST(ChapterScenarios, TuningStudyHarderKyHoldsTheLineCloser) {
 }
 
 // Beyond the chapter: with the bias filter's calibration in the measured
-// speeds, wheels 1 % off no longer cost a standing lateral error (MATH.md
+// speeds, wheels 1 % off no longer cost a standing lateral error (docs/math.md
 // §7.1 gives the calibration; docs/dynamics.md the reasoning), and the soft
 // gains are nearly as good as the hard ones. Without the bias filter there is
 // nothing to calibrate with: the run is the same bit for bit.

@@ -1,6 +1,6 @@
 // The complete cycle on the dynamic plant (encoders → EKF → planner → law →
 // MRAC → duty → motors), in lockstep: safety properties that hold whatever
-// the tuning, with bounds taken from the motor model (MATH.md §4).
+// the tuning, with bounds taken from the motor model (docs/math.md §4).
 #include <cmath>
 #include <random>
 #include <string>
@@ -45,7 +45,7 @@ TEST(DynamicTest, SetPointArrivesAndHolds) {
 TEST(DynamicTest, DutyAndCurrentStayWithinTheirLimitsUnderRandomCommands) {
   // Seeded random velocity commands, up to the limits, every 0.5 s: the duty
   // never leaves [−100, 100] % and the motor current never exceeds the
-  // driver's limit I_max = 0.4 A (MATH.md §4).
+  // driver's limit I_max = 0.4 A (docs/math.md §4).
   std::mt19937_64 rng(42);
   std::uniform_real_distribution<double> v(-0.5, 0.5), w(-6.0, 6.0), a(-3.0, 3.0);
   std::string commands = "duration: 20\ncommands:\n";

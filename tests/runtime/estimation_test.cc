@@ -1,6 +1,6 @@
 // Estimation end to end in the lockstep host: the EKF on the simulated
-// encoders and camera (MATH.md §6, §7, §7.1, §9). Expectations come from the
-// χ² statistics of MATH.md §7 and the geometry of the events.
+// encoders and camera (docs/math.md §6, §7, §7.1, §9). Expectations come from the
+// χ² statistics of docs/math.md §7 and the geometry of the events.
 #include <cmath>
 #include <string>
 #include <vector>
@@ -67,7 +67,7 @@ commands:
   return s;
 }
 
-// MATH.md §7: over M runs, M·ε̄_k ~ χ²_{3M}; the 95 % band for M = 50 is
+// docs/math.md §7: over M runs, M·ε̄_k ~ χ²_{3M}; the 95 % band for M = 50 is
 // [2.36, 3.72]. The mean NIS of N accepted fixes has mean 3 and σ √(6/N).
 void ExpectConsistent(double latency_s) {
   constexpr int kRuns = 50;
@@ -86,7 +86,7 @@ void ExpectConsistent(double latency_s) {
       }
     }
   }
-  // Skip the first second: the filter starts from a guess (P₀ of MATH.md §7)
+  // Skip the first second: the filter starts from a guess (P₀ of docs/math.md §7)
   // with the true pose, which is not a sample of its own distribution.
   int inside = 0, counted = 0;
   double mean = 0.0;
@@ -115,7 +115,7 @@ TEST(EstimationTest, BiasesConvergeOnATurningPath) {
   // two laps they are learnt: within 3σ of the filter's own σ, and that σ far
   // below the prior (ekf.bias_prior: 0.005, 0.005, 0.02).
   // On one circle the wheel-distance ratio is constant and only two
-  // combinations of the three biases are observable (MATH.md §7.1
+  // combinations of the three biases are observable (docs/math.md §7.1
   // "Observability"): the figure-eight's changing curvature separates them.
   Scenario s = LoadScenarioFile(kRoot + "/scenarios/bench/ekf_figure_eight.yaml");
   s.events.clear();  // no blackout
@@ -150,7 +150,7 @@ TEST(EstimationTest, OneMetreOutlierIsRejected) {
 
 TEST(EstimationTest, KidnapIsRecoveredWithinAFewFrames) {
   // Moved by 0.5 m at t = 4 s, unseen by odometry: the next fixes are far
-  // outside the gate, the third in a row re-initialises the pose (MATH.md §7),
+  // outside the gate, the third in a row re-initialises the pose (docs/math.md §7),
   // so after 4 frames (4/30 s) plus a control period the estimate is back.
   Scenario s = Turning(0.0, 5);
   EventSpec kidnap;
@@ -192,7 +192,7 @@ TEST(EstimationTest, BlackoutGrowsTheCovarianceAndTheFirstFixIsAccepted) {
   }
   EXPECT_GT(p_end, 4.0 * p_start);  // the variance grows with odometry alone
   EXPECT_TRUE(first_after);
-  EXPECT_TRUE(first_accepted);  // the 99.9 % gate takes it (MATH.md §7)
+  EXPECT_TRUE(first_accepted);  // the 99.9 % gate takes it (docs/math.md §7)
   EXPECT_EQ(r.vision_rejected, 0);
 }
 

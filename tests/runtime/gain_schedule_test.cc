@@ -73,7 +73,7 @@ TEST(GainScheduleTest, LateralDecayIsTheSameAtEverySpeedAndMatchesOmegaNZeta) {
   const OffsetSink fast = RunOffset(0.5, bandwidth);
   EXPECT_LT(LargestDifference(slow, mid), 0.05);
   EXPECT_LT(LargestDifference(fast, mid), 0.05);
-  // And the critically damped closed form of MATH.md §2, y = y₀(1 + ω_n t)e^{−ω_n t}.
+  // And the critically damped closed form of docs/math.md §2, y = y₀(1 + ω_n t)e^{−ω_n t}.
   double worst = 0.0;
   for (const OffsetSink* run : {&slow, &mid, &fast}) {
     for (std::size_t k = 0; k < run->t.size(); ++k) {

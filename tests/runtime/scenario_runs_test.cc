@@ -117,7 +117,7 @@ TEST(ScenarioRuns, FigureEightEndsAtItsStartWithinThePolylineSag) {
 }
 
 TEST(ScenarioRuns, OffsetStartConvergesOntoTheLine) {
-  // Starting 5 cm left of the line, heading 0.1 rad away from it. MATH.md §2
+  // Starting 5 cm left of the line, heading 0.1 rad away from it. docs/math.md §2
   // at v_r = 0.2 m/s: critically damped, σ = K_h/2 = 1.2 1/s, and
   // y_e(t) = [y₀ + (v_r h₀ + σ y₀) t] e^{−σt} with y₀ = −0.05, h₀ = −0.1:
   // the excursion peaks at t* = (b − σa)/(σb) = 0.208 s (a = −0.05,

@@ -1,5 +1,5 @@
 // Tests of sim/dc_motor.h: H-bridge duty → voltage, the armature current with
-// the driver's limit, the wheel torque, b_e. Defaults are MATH.md §4's.
+// the driver's limit, the wheel torque, b_e. Defaults are docs/math.md §4's.
 #include "sim/dc_motor.h"
 
 #include <gtest/gtest.h>
@@ -54,13 +54,13 @@ TEST(DcMotor, BackEmfReducesTheCurrent) {
 
 TEST(DcMotor, TorqueAndDampingMatchMathMd) {
   const MotorParams m;
-  // τ_w = η N k_M i at 0.4 A = 3.71·2.0534e−3·0.4 = 3.0472e−3 N·m (MATH.md §4:
+  // τ_w = η N k_M i at 0.4 A = 3.71·2.0534e−3·0.4 = 3.0472e−3 N·m (docs/math.md §4:
   // "saturates at 3.047e−3 N·m").
   EXPECT_TRUE(Near(WheelTorque(0.4, 0.0, m), 3.71 * 2.0534e-3 * 0.4, {.rel = 1e-15}));
-  EXPECT_TRUE(Near(StallTorque(m), 3.047e-3, {.abs = 1e-6}));  // MATH.md rounds to 4 digits
-  // b_e = η N² k_M k_E / R_a = 13.7641·4.2164e−6/30 = 1.9345e−6 (MATH.md: 1.93e−6).
+  EXPECT_TRUE(Near(StallTorque(m), 3.047e-3, {.abs = 1e-6}));  // docs/math.md rounds to 4 digits
+  // b_e = η N² k_M k_E / R_a = 13.7641·4.2164e−6/30 = 1.9345e−6 (docs/math.md: 1.93e−6).
   EXPECT_TRUE(Near(BackEmfDamping(m), 3.71 * 3.71 * 2.0534e-3 * 2.0534e-3 / 30.0, {.rel = 1e-15}));
-  EXPECT_TRUE(Near(BackEmfDamping(m), 1.93e-6, {.abs = 0.01e-6}));  // MATH.md's 3 digits
+  EXPECT_TRUE(Near(BackEmfDamping(m), 1.93e-6, {.abs = 0.01e-6}));  // docs/math.md's 3 digits
 }
 
 TEST(DcMotor, FrictionOpposesMotion) {

@@ -1,5 +1,5 @@
-// Tests of sim/dynamic_plant.h against closed forms of MATH.md §4's reduced
-// dynamics. The rac defaults (MATH.md §4) give, with L_a = 0 below the limit:
+// Tests of sim/dynamic_plant.h against closed forms of docs/math.md §4's reduced
+// dynamics. The rac defaults (docs/math.md §4) give, with L_a = 0 below the limit:
 //   per-wheel torque τ_j = a V_j − b_e ω_j, a = ηNk_M/R_a = 2.5394e−4 N·m/V,
 //   b_e = ηN²k_M k_E/R_a = 1.9345e−6 N·m·s;
 //   m_e = m + 2J_w/R² = 0.6 + 2·2e−6/6.25e−4 = 0.6064 kg,
@@ -56,7 +56,7 @@ TEST(DynamicPlant, EffectiveMassAndInertiaAreMathMdReducedForm) {
   EXPECT_TRUE(Near(plant.effective_mass_kg(), 0.6064, {.rel = 1e-14}));
   EXPECT_TRUE(Near(plant.effective_inertia_kgm2(), 6.0784e-4, {.rel = 1e-14}));
   EXPECT_EQ(plant.mass_coupling_kgm(), 0.0);  // equal radii: diagonal
-  // θ* (MATH.md §5, g = 1): (m_e, d_v + 2b_e/R², I_e, d_ω + b_e L²/(2R²)).
+  // θ* (docs/math.md §5, g = 1): (m_e, d_v + 2b_e/R², I_e, d_ω + b_e L²/(2R²)).
   const auto theta = MracThetaFromModel(kRobot, kMotor);
   EXPECT_TRUE(Near(theta[0], Me(), {.rel = 1e-15}));
   EXPECT_TRUE(Near(theta[1], Dv(), {.rel = 1e-15}));

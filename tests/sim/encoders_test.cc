@@ -1,4 +1,4 @@
-// Tests of sim/encoders.h: quantised quadrature counts. MATH.md §6.
+// Tests of sim/encoders.h: quantised quadrature counts. docs/math.md §6.
 #include "sim/encoders.h"
 
 #include <gtest/gtest.h>
@@ -16,7 +16,7 @@ namespace {
 using test::Near;
 
 TEST(Encoders, CountsPerWheelRevolution) {
-  // 512 pulses · 4 edges · 3.71 motor turns per wheel turn = 7598.08 (MATH.md §6).
+  // 512 pulses · 4 edges · 3.71 motor turns per wheel turn = 7598.08 (docs/math.md §6).
   const Encoders enc(EncoderParams{512, 4}, 3.71);
   // 1e-11: one rounding of a product of ~7.6e3 (ulp ≈ 9e-13).
   EXPECT_TRUE(Near(enc.counts_per_wheel_rev(), 7598.08, {.abs = 1e-11}));
