@@ -134,6 +134,12 @@ class Reader {
       throw std::runtime_error(fmt::format("{}:{}: no header: the log is empty", log_.path,
                                            std::max<std::size_t>(line_, 1)));
     }
+    if (short_line_ != 0) {
+      log_.warnings.push_back(fmt::format(
+          "{}:{}: the last row is cut short ({}), as by a run that stopped while writing it: "
+          "left out",
+          log_.path, short_line_, short_row_));
+    }
     const std::size_t rows = log_.values.size();
     for (LogTable::TextColumn& c : log_.text) {
       if (!c.ids.empty()) c.ids.resize(rows, 0);
@@ -215,6 +221,10 @@ class Reader {
   }
 
   void Row(std::string_view line) {
+    if (short_line_ != 0) {  // a short row with rows after it was not cut: malformed
+      line_ = short_line_;
+      Fail(short_row_);
+    }
     const std::size_t ncols = log_.columns.size();
     const std::size_t row = log_.values.size();
     if (row == 0 && file_size_ > 0) {  // reserve from the size of the first row
@@ -246,8 +256,11 @@ class Reader {
       p = comma + 1;
     }
     if (col != ncols) {
+      // Too few fields: the cut of a run that stopped mid-row, if no row follows.
       log_.values.pop_back();
-      Fail(fmt::format("{} field{}, the header has {}", col, col == 1 ? "" : "s", ncols));
+      short_row_ = fmt::format("{} field{}, the header has {}", col, col == 1 ? "" : "s", ncols);
+      short_line_ = line_;
+      return;
     }
     const double t = values[static_cast<std::size_t>(t_col_)];
     if (!std::isfinite(t)) {
@@ -268,6 +281,8 @@ class Reader {
   std::size_t file_size_ = 0;
   int t_col_ = -1;
   double last_t_ = 0.0;
+  std::size_t short_line_ = 0;  // a row with too few fields (0: none yet)
+  std::string short_row_;       // and what was wrong with it
   std::vector<std::uint32_t> last_text_;
   std::vector<std::unordered_map<std::string, std::uint32_t>> maps_;
 };

@@ -27,6 +27,8 @@ struct LogTable {
   std::vector<std::string> columns;         // header names, in order
   std::vector<std::vector<double>> values;  // values[row][col]; NaN when empty or not a number
   std::vector<TextColumn> text;             // text[col]: its non-numeric cells (e.g. mode)
+  /// What was read around: "FILE:LINE: the last row is cut short (...): left out".
+  std::vector<std::string> warnings;
 
   int Column(std::string_view name) const;    // -1 when absent
   double At(std::size_t row, int col) const;  // NaN when col < 0 (or out of range)
@@ -39,7 +41,8 @@ struct LogTable {
 /// Reads a log; throws std::runtime_error "FILE:LINE: what is wrong" for a
 /// missing file ("FILE: ..."), no header, a row with the wrong number of
 /// fields, or a header without a `t` column, an empty or duplicate column
-/// name. Rows must have a numeric, non-decreasing t (else an error naming the
+/// name. The one exception: a LAST row with too few fields, as a run leaves
+/// when it stops while writing it, is left out with a line in `warnings`. Rows must have a numeric, non-decreasing t (else an error naming the
 /// line). Blank lines are skipped; a trailing '\r' (CRLF) is dropped; cells
 /// are not quoted (diffctl never writes a comma inside a cell).
 LogTable ReadLog(const std::string& path);

@@ -222,13 +222,61 @@ TEST(LogReaderTest, BadHeaderNames) {
 }
 
 TEST(LogReaderTest, ShortAndLongRowsNameTheLine) {
-  EXPECT_THAT(ErrorOf("t,x,y\n0,1,2\n0.1,1\n", "short.csv"),
+  // A short row with rows after it: malformed, not cut.
+  EXPECT_THAT(ErrorOf("t,x,y\n0,1,2\n0.1,1\n0.2,1,2\n", "short.csv"),
               HasSubstr("short.csv:3: 2 fields, the header has 3"));
+  EXPECT_THAT(ErrorOf("t,x,y\n0,1,2\n0.1,1\n\n0.2,1,2\n", "short_blank.csv"),
+              HasSubstr("short_blank.csv:3: 2 fields, the header has 3"));
   EXPECT_THAT(ErrorOf("t,x,y\n0,1,2\n\n0.1,1,2,3,4\n", "long.csv"),
               HasSubstr("long.csv:4: 5 fields, the header has 3"));
-  // A row cut off by a crash: the last line.
-  EXPECT_THAT(ErrorOf("t,x,y\n0,1,2\n0.1,1,2\n0.2,1", "cut.csv"),
-              HasSubstr("cut.csv:4: 2 fields"));
+  // Too many fields is never a cut, even on the last row.
+  EXPECT_THAT(ErrorOf("t,x,y\n0,1,2\n0.1,1,2,3", "long_last.csv"),
+              HasSubstr("long_last.csv:3: 4 fields, the header has 3"));
+}
+
+TEST(LogReaderTest, LastRowCutShortIsLeftOutWithAWarning) {
+  // Cut mid-row, without its newline, and with one (blank lines after it).
+  for (const std::string tail : {"0.2,1", "0.2,1\n", "0.2\n\n"}) {
+    TempFile file("cut.csv", "t,x,y\n0,1,2\n0.1,1,2\n" + tail);
+    const LogTable log = ReadLog(file.path());
+    EXPECT_EQ(log.rows(), 2u) << tail;
+    EXPECT_EQ(log.At(1, log.Column("t")), 0.1) << tail;
+    ASSERT_EQ(log.warnings.size(), 1u) << tail;
+    EXPECT_THAT(log.warnings[0], HasSubstr(file.path() + ":4: the last row is cut short ("));
+    EXPECT_THAT(log.warnings[0], HasSubstr(", the header has 3), as by a run that stopped"));
+  }
+  TempFile whole("whole.csv", "t,x,y\n0,1,2\n0.1,1,2");  // no newline, but every field
+  const LogTable log = ReadLog(whole.path());
+  EXPECT_EQ(log.rows(), 2u);
+  EXPECT_TRUE(log.warnings.empty());
+}
+
+TEST(LogReaderTest, ALogOfTheLockstepHostCutAnywhereInItsLastRowReadsTheRowsBefore) {
+  Scenario s = LoadScenarioFile(kRoot + "/scenarios/demo/straight_offset.yaml");
+  s.duration_s = 0.5;
+  TempFile full("full.csv");
+  {
+    CsvLogWriter writer(full.path());
+    RunLockstep(s, &writer);
+    writer.Close();
+  }
+  std::ifstream in(full.path(), std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string csv = text.str();
+  const std::size_t rows = ReadLog(full.path()).rows();
+  ASSERT_GT(rows, 3u);
+  // The last row starts after the second-to-last newline.
+  const std::size_t last_start = csv.rfind('\n', csv.size() - 2) + 1;
+  const std::size_t first_comma = csv.find(',', last_start);
+  // Every cut after the last row's first field, up to its last cell.
+  const std::size_t last_comma = csv.rfind(',');
+  for (std::size_t cut = first_comma; cut <= last_comma; cut += 7) {
+    TempFile file("cut_real.csv", csv.substr(0, cut));
+    const LogTable log = ReadLog(file.path());
+    EXPECT_EQ(log.rows(), rows - 1) << "cut at byte " << cut;
+    EXPECT_EQ(log.warnings.size(), 1u) << "cut at byte " << cut;
+  }
 }
 
 TEST(LogReaderTest, DecreasingTNamesTheLine) {
