@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -289,6 +291,18 @@ void ApplyMap(LoadState* st, const YAML::Node& map, const std::string& prefix,
   }
 }
 
+// A scenario or config file larger than kMaxInputFileBytes is refused before
+// it is read: a YAML tree costs many times its text.
+void CheckInputFileSize(const std::string& path, std::string_view what) {
+  std::error_code ec;
+  const std::uintmax_t bytes = fs::file_size(path, ec);
+  if (ec || bytes <= kMaxInputFileBytes) return;  // unreadable: the read says so
+  char size[32];
+  std::snprintf(size, sizeof size, "%.1f MiB", static_cast<double>(bytes) / (1 << 20));
+  throw ConfigError(path + ": the " + std::string(what) + " file is " + size + "; at most " +
+                    std::to_string(kMaxInputFileBytes >> 20) + " MiB allowed");
+}
+
 std::optional<std::string> ReadFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return std::nullopt;
@@ -459,8 +473,7 @@ std::vector<std::string> InertKeyWarnings(const LoadState& st) {
     }
     warnings.push_back(std::string(key.path) + " = " +
                        FormatValue(key.value, key.read(st.scenario)) + " has no effect yet (" +
-                       std::string(key.availability.what) + " arrives with issue " +
-                       std::to_string(key.availability.issue) + ")");
+                       std::string(key.availability.what) + " is not in this version)");
   }
   // Keys of the other gain mode (controller.gains) set to something else
   // than their default: said once each, never silently ignored.
@@ -499,23 +512,18 @@ struct KindDef {
   std::vector<FieldDef> fields;
 };
 
+// The commands' fields are the one table of core/commands.h, shared with the
+// protocol codec; a file may also set the scenario-only ones (watchdog).
 const std::vector<KindDef>& CommandDefs() {
-  static const std::vector<KindDef> defs = {
-      {"set_velocity",
-       static_cast<int>(CommandType::kSetVelocity),
-       {{"v", true}, {"angle", true}, {"w", false}, {"frame", false}, {"watchdog", false}}},
-      {"set_angular_velocity",
-       static_cast<int>(CommandType::kSetAngularVelocity),
-       {{"w", true}, {"watchdog", false}}},
-      {"set_point",
-       static_cast<int>(CommandType::kSetPoint),
-       {{"x", true}, {"y", true}, {"h", false}, {"tolerance", false}}},
-      {"set_trajectory",
-       static_cast<int>(CommandType::kSetTrajectory),
-       {{"points", true}, {"tolerances", false}}},
-      {"follow_path", static_cast<int>(CommandType::kFollowPath), {{"points", true}, {"v", true}}},
-      {"halt", static_cast<int>(CommandType::kHalt), {}},
-  };
+  static const std::vector<KindDef> defs = [] {
+    std::vector<KindDef> out;
+    for (const CommandFields& command : kCommandFields) {
+      KindDef def{command.name, static_cast<int>(command.type), {}};
+      for (const CommandField& f : command.fields()) def.fields.push_back({f.name, f.required});
+      out.push_back(std::move(def));
+    }
+    return out;
+  }();
   return defs;
 }
 
@@ -554,6 +562,19 @@ ValueSpec EnumSpec(std::string_view name, std::vector<std::string_view> choices)
   spec.name = name;
   spec.choices = std::move(choices);
   return spec;
+}
+
+// How many points a command may have, and the key that says so.
+struct PointLimit {
+  int count = 0;
+  std::string_view key;
+};
+
+PointLimit MaxPoints(const Params& params, CommandType type) {
+  if (type == CommandType::kSetTrajectory) {
+    return {params.planner.max_trajectory_points, "planner.max_trajectory_points"};
+  }
+  return {params.planner.max_path_points, "planner.max_path_points"};
 }
 
 // One item of `commands:` or `events:`, split into its fields after the
@@ -630,8 +651,10 @@ class Item {
   }
 
   // A list of points, each [x, y] or (when `heading_allowed`) [x, y, h].
-  // How many points a command may have is ValidateCommand's to check.
-  std::vector<Waypoint> Points(std::string_view name, bool heading_allowed) const {
+  // At most `max` of them, counted before any is read (a huge list stops at
+  // once); the lower bound is ValidateCommand's to check.
+  std::vector<Waypoint> Points(std::string_view name, bool heading_allowed,
+                               const PointLimit& max) const {
     const YAML::Node& node = Node(name);
     const std::string key = Key(name);
     const std::string allowed = heading_allowed ? "a list of points [x, y] or [x, y, h] [m, m, rad]"
@@ -639,7 +662,13 @@ class Item {
     if (!node.IsSequence()) {
       Fail(file_, LineOf(node, line_), key, "expected a list of points", Got(node), allowed);
     }
+    if (node.size() > static_cast<std::size_t>(max.count)) {
+      FailPlain(file_, LineOf(node, line_),
+                key + ": " + std::to_string(node.size()) + " points exceed " +
+                    std::string(max.key) + " = " + std::to_string(max.count));
+    }
     std::vector<Waypoint> points;
+    points.reserve(node.size());
     for (std::size_t i = 0; i < node.size(); ++i) {
       const YAML::Node p = node[i];
       const std::string pkey = key + "[" + std::to_string(i) + "]";
@@ -669,9 +698,6 @@ class Item {
   std::map<std::string, std::pair<YAML::Node, YAML::Node>> fields_;
 };
 
-// tolerance > 0 [m]; its upper limit is ValidateCommand's.
-constexpr Bounds kToleranceBounds{0.0, std::numeric_limits<double>::infinity(), true, false};
-
 void ParseCommands(LoadState* st, const YAML::Node& list, int line) {
   Scenario& s = st->scenario;
   if (list.IsNull()) return;
@@ -686,42 +712,51 @@ void ParseCommands(LoadState* st, const YAML::Node& list, int line) {
     timed.t_s = item.Number("t", "s", Closed(0.0, s.duration_s));
     Command& c = timed.command;
     c.type = static_cast<CommandType>(item.def().type);
+    const CommandFields& fields = FieldsOf(c.type);
+    // A number field in the table's unit; its range is ValidateCommand's.
+    const auto number = [&](std::string_view name) {
+      return item.Number(name, FindField(fields, name)->unit);
+    };
     switch (c.type) {
       case CommandType::kSetVelocity:
-        c.v_mps = item.Number("v", "m/s");
-        c.angle_rad = item.Number("angle", "rad");
+        c.v_mps = number("v");
+        c.angle_rad = number("angle");
         if (item.Has("w")) {
-          c.w_radps = item.Number("w", "rad/s");
+          c.w_radps = number("w");
           c.has_w = true;
         }
         if (item.Has("frame")) c.robot_frame = item.Choice("frame", {"world", "robot"}) == "robot";
         if (item.Has("watchdog")) c.watchdog = item.Choice("watchdog", {"true", "false"}) == "true";
         break;
       case CommandType::kSetAngularVelocity:
-        c.w_radps = item.Number("w", "rad/s");
+        c.w_radps = number("w");
         if (item.Has("watchdog")) c.watchdog = item.Choice("watchdog", {"true", "false"}) == "true";
         break;
       case CommandType::kSetPoint:
-        c.target.x_m = item.Number("x", "m");
-        c.target.y_m = item.Number("y", "m");
+        c.target.x_m = number("x");
+        c.target.y_m = number("y");
         if (item.Has("h")) {
-          c.target.h_rad = item.Number("h", "rad");
+          c.target.h_rad = number("h");
           c.target.has_heading = true;
         }
-        if (item.Has("tolerance"))
-          c.target.tolerance_m = item.Number("tolerance", "m", kToleranceBounds);
+        if (item.Has("tolerance")) {
+          c.target.tolerance_m = number("tolerance");
+          c.target.has_tolerance = true;
+        }
         break;
       case CommandType::kSetTrajectory:
       case CommandType::kFollowPath: {
         const bool trajectory = c.type == CommandType::kSetTrajectory;
-        auto points = std::make_shared<std::vector<Waypoint>>(item.Points("points", trajectory));
-        if (!trajectory) c.v_mps = item.Number("v", "m/s");
+        auto points = std::make_shared<std::vector<Waypoint>>(
+            item.Points("points", trajectory, MaxPoints(s.params, c.type)));
+        if (!trajectory) c.v_mps = number("v");
         if (item.Has("tolerances")) {
-          ValueSpec spec = ListSpec("tolerance", "m", static_cast<int>(points->size()));
-          spec.bounds = kToleranceBounds;
+          const ValueSpec spec = ListSpec("tolerance", "m", static_cast<int>(points->size()));
           const ConfigValue tolerances = item.Value("tolerances", spec);
-          for (std::size_t k = 0; k < points->size(); ++k)
+          for (std::size_t k = 0; k < points->size(); ++k) {
             (*points)[k].tolerance_m = tolerances.numbers[k];
+            (*points)[k].has_tolerance = true;
+          }
         }
         c.points = std::span<const Waypoint>(*points);
         s.point_storage.push_back(std::move(points));
@@ -888,6 +923,7 @@ Scenario LoadScenario(const std::string& text, const std::string& name,
     }
     const std::string path =
         ResolveConfigPath(value.Scalar(), base_dir, name, LineOf(value, LineOf(key)));
+    CheckInputFileSize(path, "config");
     const std::optional<std::string> config_text = ReadFile(path);
     if (!config_text) FailPlain(name, LineOf(value), "config: cannot read " + path);
     ApplyConfigText(&st, *config_text, path);
@@ -1014,6 +1050,7 @@ Params LoadConfig(const std::string& text, const std::string& name,
 }
 
 std::string ReadOrThrow(const std::string& path, std::string_view what) {
+  CheckInputFileSize(path, what);
   const std::optional<std::string> text = ReadFile(path);
   if (!text) throw ConfigError(path + ": cannot read the " + std::string(what) + " file");
   return *text;

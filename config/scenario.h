@@ -16,6 +16,10 @@
 
 namespace diffctl {
 
+/// The largest scenario or config file the loader reads [bytes]: a larger one
+/// is refused before it is read (docs/config.md).
+inline constexpr std::uintmax_t kMaxInputFileBytes = std::uintmax_t{16} << 20;  // 16 MiB
+
 class ConfigError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -43,7 +47,7 @@ struct Scenario {
   std::vector<std::shared_ptr<const std::vector<Waypoint>>> point_storage;
   // One line per key that was set explicitly (in the config file or the
   // scenario) but has no effect in this version yet, e.g.
-  // "controller.kv = 3 has no effect yet (MRAC arrives with issue 4)".
+  // "controller.kv = 3 has no effect yet (MRAC is not in this version)".
   std::vector<std::string> warnings;
 };
 

@@ -24,11 +24,32 @@ std::string_view CommandName(CommandType type) {
   return "unknown";
 }
 
+const CommandFields* FindCommandFields(std::string_view name) {
+  for (const CommandFields& c : kCommandFields) {
+    if (c.name == name) return &c;
+  }
+  return nullptr;
+}
+
+const CommandFields& FieldsOf(CommandType type) {
+  for (const CommandFields& c : kCommandFields) {
+    if (c.type == type) return c;
+  }
+  return kCommandFields.back();  // unreachable: every type has its entry (commands_test)
+}
+
+const CommandField* FindField(const CommandFields& command, std::string_view name) {
+  for (const CommandField& f : command.fields()) {
+    if (f.name == name) return &f;
+  }
+  return nullptr;
+}
+
 namespace {
 
 // Two consecutive follow_path points closer than this coincide [m].
 constexpr double kCoincideDistance_m = 1e-9;
-// Allowed per-point arrival tolerance [m]; 0 selects supervisor.arrival_tolerance.
+// Largest per-point arrival tolerance [m]; a given one is in (0, this].
 constexpr double kMaxPointTolerance_m = 1.0;
 
 // Every check writes its message through this; `why` may be null. The helpers
@@ -72,17 +93,20 @@ class Checker {
   }
 
   // A set_point target or set_trajectory point: position in the field, heading
-  // finite when given, tolerance in [0, 1] m.
+  // finite when given, tolerance in (0, 1] m when given (one rule, one message
+  // for the files and the protocol alike).
   bool Target(const char* prefix, const Waypoint& p, const FieldParams& f) {
     if (!InField(prefix, p.x_m, p.y_m, f)) return false;
     char name[48];
     if (p.has_heading && !Finite(Name(name, prefix, "h"), p.h_rad)) return false;
+    if (!p.has_tolerance && p.tolerance_m == 0.0) return true;  // supervisor.arrival_tolerance
     Name(name, prefix, "tolerance");
     if (!Finite(name, p.tolerance_m)) return false;
-    if (p.tolerance_m >= 0.0 && p.tolerance_m <= kMaxPointTolerance_m) return true;
+    if (p.tolerance_m > 0.0 && p.tolerance_m <= kMaxPointTolerance_m) return true;
     if (why_ != nullptr) {
-      why_->Set("%s: %s = %g m is outside [0, %g] m (0 = supervisor.arrival_tolerance)", cmd_, name,
-                p.tolerance_m, kMaxPointTolerance_m);
+      why_->Set("%s: %s = %g m is outside (0, %g] m (leave it out for "
+                "supervisor.arrival_tolerance)",
+                cmd_, name, p.tolerance_m, kMaxPointTolerance_m);
     }
     return false;
   }

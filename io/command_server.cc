@@ -192,7 +192,7 @@ HandleResult CommandServer::Impl::Handle(ClientState& client, std::string_view l
                                          std::int64_t arrival_ns) {
   ServerCounters& c = counters;
   c.requests.fetch_add(1, std::memory_order_relaxed);
-  ParseResult p = ParseRequest(line, params);
+  ParseResult p = ParseRequest(line, params, options.source == "replay" ? Receiver::kReplay : Receiver::kLive);
   if (!TakeRateToken(client)) {
     c.rate_limited.fetch_add(1, std::memory_order_relaxed);
     return {EncodeError(fmt::format("rate limit: at most {:g} requests a second (bursts of {:g}) "

@@ -6,7 +6,7 @@
 // own builder, which also catches duplicate fields and numbers that overflow
 // a double and stops at once when the top level is not an object, (3) the
 // fields of the command against the table below (names, types, required and
-// optional: those of the scenario loader, config/loader.cc CommandDefs),
+// optional; the motion commands' are core/commands.h's, the scenario loader's),
 // (4) ValidateCommand on the filled Command (limits, field, point counts).
 #include "io/protocol.h"
 
@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <exception>
 #include <new>
+#include <span>
 #include <string>
 #include <utility>
 
@@ -35,74 +36,37 @@ constexpr std::size_t kClip = 60;            // longest value echoed in a messag
 
 // ---- The commands and their fields ------------------------------------------------
 
-enum class FieldType {
-  kNumber,      // a finite number
-  kFrame,       // "world" | "robot"
-  kTolerance,   // a number > 0 [m]
-  kPoints,      // [[x, y], ...] (follow_path)
-  kPointsH,     // [[x, y] or [x, y, h], ...] (set_trajectory)
-  kTolerances,  // [tol, ...] one per point, each > 0 [m]
-  kToken,       // a string of 1..kMaxTokenBytes bytes
-};
-
-struct FieldSpec {
-  std::string_view name;
-  bool required = false;
-  FieldType type = FieldType::kNumber;
-  std::string_view unit;  // for messages: "m/s"
-};
-
+// A request the codec knows: the motion commands with their fields from the
+// one table (core/commands.h kCommandFields; its scenario-only fields are not
+// taken from a client), and the protocol's own requests.
 struct CommandSpec {
   std::string_view name;
   RequestKind kind;
   CommandType type;  // kMotion only
-  std::array<FieldSpec, 4> fields;
-  std::size_t field_count;
+  std::span<const CommandField> fields;
 };
 
+constexpr CommandField kAuthFields[] = {Required("token", FieldType::kString, "")};
+constexpr CommandField kSeekFields[] = {Required("t", FieldType::kNumber, "s")};
+constexpr CommandField kSpeedFields[] = {Required("speed", FieldType::kNumber, "")};
+
+constexpr CommandSpec Motion(const CommandFields& c) {
+  return {c.name, RequestKind::kMotion, c.type, c.fields()};
+}
+
 constexpr std::array<CommandSpec, 10> kCommands = {{
-    {"set_velocity",
-     RequestKind::kMotion,
-     CommandType::kSetVelocity,
-     {{{"v", true, FieldType::kNumber, "m/s"},
-       {"angle", true, FieldType::kNumber, "rad"},
-       {"w", false, FieldType::kNumber, "rad/s"},
-       {"frame", false, FieldType::kFrame, ""}}},
-     4},
-    {"set_angular_velocity",
-     RequestKind::kMotion,
-     CommandType::kSetAngularVelocity,
-     {{{"w", true, FieldType::kNumber, "rad/s"}}},
-     1},
-    {"set_point",
-     RequestKind::kMotion,
-     CommandType::kSetPoint,
-     {{{"x", true, FieldType::kNumber, "m"},
-       {"y", true, FieldType::kNumber, "m"},
-       {"h", false, FieldType::kNumber, "rad"},
-       {"tolerance", false, FieldType::kTolerance, "m"}}},
-     4},
-    {"set_trajectory",
-     RequestKind::kMotion,
-     CommandType::kSetTrajectory,
-     {{{"points", true, FieldType::kPointsH, ""},
-       {"tolerances", false, FieldType::kTolerances, "m"}}},
-     2},
-    {"follow_path",
-     RequestKind::kMotion,
-     CommandType::kFollowPath,
-     {{{"points", true, FieldType::kPoints, ""}, {"v", true, FieldType::kNumber, "m/s"}}},
-     2},
-    {"halt", RequestKind::kMotion, CommandType::kHalt, {}, 0},
-    {"status", RequestKind::kStatus, CommandType::kHalt, {}, 0},
-    {"auth", RequestKind::kAuth, CommandType::kHalt, {{{"token", true, FieldType::kToken, ""}}}, 1},
-    {"replay_seek", RequestKind::kReplaySeek, CommandType::kHalt, {{{"t", true, FieldType::kNumber, "s"}}}, 1},
-    {"replay_speed",
-     RequestKind::kReplaySpeed,
-     CommandType::kHalt,
-     {{{"speed", true, FieldType::kNumber, ""}}},
-     1},
+    Motion(kCommandFields[0]),
+    Motion(kCommandFields[1]),
+    Motion(kCommandFields[2]),
+    Motion(kCommandFields[3]),
+    Motion(kCommandFields[4]),
+    Motion(kCommandFields[5]),
+    {"status", RequestKind::kStatus, CommandType::kHalt, {}},
+    {"auth", RequestKind::kAuth, CommandType::kHalt, kAuthFields},
+    {"replay_seek", RequestKind::kReplaySeek, CommandType::kHalt, kSeekFields},
+    {"replay_speed", RequestKind::kReplaySpeed, CommandType::kHalt, kSpeedFields},
 }};
+static_assert(kCommandFields.size() == 6, "kCommands lists every motion command of the table");
 
 const CommandSpec* FindCommand(std::string_view name) {
   for (const CommandSpec& spec : kCommands) {
@@ -111,14 +75,35 @@ const CommandSpec* FindCommand(std::string_view name) {
   return nullptr;
 }
 
-std::string CommandList() {
+// Whether `receiver` takes the request: a live node its motion commands, a
+// replay its timeline; both status and auth.
+bool Takes(Receiver receiver, RequestKind kind) {
+  switch (kind) {
+    case RequestKind::kMotion:
+      return receiver == Receiver::kLive;
+    case RequestKind::kReplaySeek:
+    case RequestKind::kReplaySpeed:
+      return receiver == Receiver::kReplay;
+    case RequestKind::kStatus:
+    case RequestKind::kAuth:
+      return true;
+  }
+  return false;
+}
+
+// The commands that `receiver` takes, for messages.
+std::string CommandList(Receiver receiver) {
   std::string s;
   for (const CommandSpec& spec : kCommands) {
+    if (!Takes(receiver, spec.kind)) continue;
     if (!s.empty()) s += ", ";
     s += spec.name;
   }
   return s;
 }
+
+// A field a client may send (the table's scenario-only fields are not).
+bool ClientField(const CommandField& f) { return !f.scenario_only; }
 
 // ---- Text helpers -------------------------------------------------------------------
 
@@ -204,13 +189,6 @@ std::string_view KindOf(Json::value_t type) {
     default:
       return "a value of another kind";
   }
-}
-
-// "%g" of a double, as ValidateCommand prints values.
-std::string FormatG(double x) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", x);
-  return text;
 }
 
 // ---- Step 1: bytes ------------------------------------------------------------------
@@ -439,20 +417,21 @@ class Reader {
     for (const auto& [name, value] : object_) {
       if (name == "cmd" || name == "id" || Find(name) != nullptr) continue;
       std::string allowed = "cmd";
-      for (std::size_t i = 0; i < spec_.field_count; ++i) {
+      for (const CommandField& f : spec_.fields) {
+        if (!ClientField(f)) continue;
         allowed += ", ";
-        allowed += spec_.fields[i].name;
+        allowed += f.name;
       }
       return Fail("unknown field '" + Name(name) + "' (allowed: " + allowed + ", id)");
     }
-    for (std::size_t i = 0; i < spec_.field_count; ++i) {
-      const FieldSpec& f = spec_.fields[i];
+    for (const CommandField& f : spec_.fields) {
       if (!f.required || object_.count(f.name) != 0) continue;
       std::string required, optional;
-      for (std::size_t k = 0; k < spec_.field_count; ++k) {
-        std::string& list = spec_.fields[k].required ? required : optional;
+      for (const CommandField& k : spec_.fields) {
+        if (!ClientField(k)) continue;
+        std::string& list = k.required ? required : optional;
         if (!list.empty()) list += ", ";
-        list += spec_.fields[k].name;
+        list += k.name;
       }
       return Fail("missing required field '" + std::string(f.name) + "' (required: " + required +
                   (optional.empty() ? "" : "; optional: " + optional) + ")");
@@ -476,20 +455,20 @@ class Reader {
     return true;
   }
 
-  bool Number(const FieldSpec& f, double* out) {
-    return NumberValue(std::string(f.name), *Get(f.name), f.unit, out);
+  // The field `name` of the command, which is present, as a number in its unit.
+  bool Number(std::string_view name, double* out) {
+    return NumberValue(std::string(name), *Get(name), Find(name)->unit, out);
   }
 
-  // A number > 0 [m]; its upper limit is ValidateCommand's.
-  bool PositiveTolerance(const std::string& what, const Json& v, double* out) {
-    if (!NumberValue(what, v, "m", out)) return false;
-    if (*out > 0.0) return true;
-    return Fail("field '" + what + "' must be > 0 m (got " + FormatG(*out) +
-                "; leave it out for supervisor.arrival_tolerance)");
+  // The range of a tolerance is ValidateCommand's (one rule, one message).
+  bool Tolerance(const std::string& what, const Json& v, Waypoint* point) {
+    if (!NumberValue(what, v, "m", &point->tolerance_m)) return false;
+    point->has_tolerance = true;
+    return true;
   }
 
-  bool Frame(const FieldSpec& f, bool* robot) {
-    const Json& v = *Get(f.name);
+  bool Frame(std::string_view name, bool* robot) {
+    const Json& v = *Get(name);
     if (v.is_string()) {
       const std::string& s = v.get_ref<const std::string&>();
       if (s == "world" || s == "robot") {
@@ -501,8 +480,8 @@ class Reader {
   }
 
   // A non-empty list is ValidateCommand's to check (it says how many are allowed).
-  bool Points(const FieldSpec& f, bool heading_allowed, std::vector<Waypoint>* points) {
-    const Json& list = *Get(f.name);
+  bool Points(std::string_view name, bool heading_allowed, std::vector<Waypoint>* points) {
+    const Json& list = *Get(name);
     const std::string allowed =
         heading_allowed ? "a point [x, y] or [x, y, h] [m, m, rad]" : "a point [x, y] [m]";
     if (!list.is_array()) {
@@ -533,9 +512,9 @@ class Reader {
     return true;
   }
 
-  // One tolerance > 0 [m] a point.
-  bool Tolerances(const FieldSpec& f, std::vector<Waypoint>* points) {
-    const Json& list = *Get(f.name);
+  // One tolerance [m] a point.
+  bool Tolerances(std::string_view name, std::vector<Waypoint>* points) {
+    const Json& list = *Get(name);
     const std::string n = std::to_string(points->size());
     if (!list.is_array()) {
       return Fail("field 'tolerances' must be a list of numbers [m], one per point (got " +
@@ -547,8 +526,7 @@ class Reader {
                   (points->size() == 1 ? " point" : " points") + " (one tolerance per point)");
     }
     for (std::size_t i = 0; i < list.size(); ++i) {
-      if (!PositiveTolerance("tolerances[" + std::to_string(i) + "]", list[i],
-                             &(*points)[i].tolerance_m)) {
+      if (!Tolerance("tolerances[" + std::to_string(i) + "]", list[i], &(*points)[i])) {
         return false;
       }
     }
@@ -556,8 +534,8 @@ class Reader {
   }
 
   // Never echoed: a token may be a near-miss of the real one.
-  bool Token(const FieldSpec& f, std::string* token) {
-    const Json& v = *Get(f.name);
+  bool Token(std::string_view name, std::string* token) {
+    const Json& v = *Get(name);
     const std::string allowed =
         "field 'token' must be a string of 1 to " + std::to_string(kMaxTokenBytes) + " bytes";
     if (!v.is_string()) return Fail(allowed + " (got " + std::string(KindOf(v.type())) + ")");
@@ -570,9 +548,9 @@ class Reader {
   }
 
  private:
-  const FieldSpec* Find(std::string_view name) const {
-    for (std::size_t i = 0; i < spec_.field_count; ++i) {
-      if (spec_.fields[i].name == name) return &spec_.fields[i];
+  const CommandField* Find(std::string_view name) const {
+    for (const CommandField& f : spec_.fields) {
+      if (f.name == name && ClientField(f)) return &f;
     }
     return nullptr;
   }
@@ -612,7 +590,8 @@ static std::string ReplaySpeedError(double v) {
 }
 
 // Steps 3 and 4 on a parsed object.
-void ReadRequest(const Json::object_t& object, const Params& params, ParseResult* result) {
+void ReadRequest(const Json::object_t& object, const Params& params, Receiver receiver,
+                 ParseResult* result) {
   const auto cmd = object.find("cmd");
   const CommandSpec* spec = cmd != object.end() && cmd->second.is_string()
                                 ? FindCommand(cmd->second.get_ref<const std::string&>())
@@ -625,17 +604,17 @@ void ReadRequest(const Json::object_t& object, const Params& params, ParseResult
   }
   if (cmd == object.end()) {
     result->error = "missing field 'cmd' (a request is {\"cmd\": NAME, ...} with NAME one of: " +
-                    CommandList() + ")";
+                    CommandList(receiver) + ")";
     return;
   }
   if (!cmd->second.is_string()) {
-    result->error = "field 'cmd' must be a string, one of: " + CommandList() + " (got " +
+    result->error = "field 'cmd' must be a string, one of: " + CommandList(receiver) + " (got " +
                     Got(cmd->second) + ")";
     return;
   }
   if (spec == nullptr) {
     result->error = "unknown command '" + Name(cmd->second.get_ref<const std::string&>()) +
-                    "' (allowed: " + CommandList() + ")";
+                    "' (allowed: " + CommandList(receiver) + ")";
     return;
   }
 
@@ -645,19 +624,18 @@ void ReadRequest(const Json::object_t& object, const Params& params, ParseResult
   request.kind = spec->kind;
   Command& c = request.command;
   c.type = spec->type;
-  const auto& f = spec->fields;
   bool ok = true;
   switch (spec->kind) {
     case RequestKind::kStatus:
       break;
     case RequestKind::kAuth:
-      ok = read.Token(f[0], &request.token);
+      ok = read.Token("token", &request.token);
       break;
     case RequestKind::kReplaySeek:
-      ok = read.Number(f[0], &request.value);
+      ok = read.Number("t", &request.value);
       break;
     case RequestKind::kReplaySpeed:
-      ok = read.Number(f[0], &request.value);
+      ok = read.Number("speed", &request.value);
       if (ok && !(request.value >= 0.0 && request.value <= 100.0)) {
         result->error = ReplaySpeedError(request.value);
         return;
@@ -667,34 +645,34 @@ void ReadRequest(const Json::object_t& object, const Params& params, ParseResult
       switch (c.type) {
         case CommandType::kSetVelocity:
           c.watchdog = true;
-          ok = read.Number(f[0], &c.v_mps) && read.Number(f[1], &c.angle_rad);
+          ok = read.Number("v", &c.v_mps) && read.Number("angle", &c.angle_rad);
           if (ok && read.Get("w") != nullptr) {
-            ok = read.Number(f[2], &c.w_radps);
+            ok = read.Number("w", &c.w_radps);
             c.has_w = true;
           }
-          if (ok && read.Get("frame") != nullptr) ok = read.Frame(f[3], &c.robot_frame);
+          if (ok && read.Get("frame") != nullptr) ok = read.Frame("frame", &c.robot_frame);
           break;
         case CommandType::kSetAngularVelocity:
           c.watchdog = true;
-          ok = read.Number(f[0], &c.w_radps);
+          ok = read.Number("w", &c.w_radps);
           break;
         case CommandType::kSetPoint:
-          ok = read.Number(f[0], &c.target.x_m) && read.Number(f[1], &c.target.y_m);
+          ok = read.Number("x", &c.target.x_m) && read.Number("y", &c.target.y_m);
           if (ok && read.Get("h") != nullptr) {
-            ok = read.Number(f[2], &c.target.h_rad);
+            ok = read.Number("h", &c.target.h_rad);
             c.target.has_heading = true;
           }
           if (ok && read.Get("tolerance") != nullptr) {
-            ok = read.PositiveTolerance("tolerance", *read.Get("tolerance"), &c.target.tolerance_m);
+            ok = read.Tolerance("tolerance", *read.Get("tolerance"), &c.target);
           }
           break;
         case CommandType::kSetTrajectory:
-          ok = read.Points(f[0], /*heading_allowed=*/true, &request.points);
-          if (ok && read.Get("tolerances") != nullptr) ok = read.Tolerances(f[1], &request.points);
+          ok = read.Points("points", /*heading_allowed=*/true, &request.points);
+          if (ok && read.Get("tolerances") != nullptr) ok = read.Tolerances("tolerances", &request.points);
           break;
         case CommandType::kFollowPath:
-          ok = read.Points(f[0], /*heading_allowed=*/false, &request.points) &&
-               read.Number(f[1], &c.v_mps);
+          ok = read.Points("points", /*heading_allowed=*/false, &request.points) &&
+               read.Number("v", &c.v_mps);
           break;
         case CommandType::kHalt:
           break;
@@ -723,7 +701,7 @@ std::string PartialId(const DomBuilder& dom, const std::string& field_at_fault) 
   return ReadId(dom.root.get_ref<const Json::object_t&>(), FindCommand(dom.cmd), &ignored);
 }
 
-void Parse(std::string_view line, const Params& params, ParseResult* result) {
+void Parse(std::string_view line, const Params& params, Receiver receiver, ParseResult* result) {
   if (line.size() > kMaxLineBytes) {
     result->error = "line is " + std::to_string(line.size()) + " bytes; at most " +
                     std::to_string(kMaxLineBytes) + " allowed";
@@ -771,7 +749,7 @@ void Parse(std::string_view line, const Params& params, ParseResult* result) {
     result->error = "expected " + std::string(kExample);
     return;
   }
-  ReadRequest(dom.root.get_ref<const Json::object_t&>(), params, result);
+  ReadRequest(dom.root.get_ref<const Json::object_t&>(), params, receiver, result);
 }
 
 // {"ok":...[,"id":ID]}\n from the text between the braces.
@@ -787,10 +765,10 @@ std::string FinishReply(std::string reply, std::string_view id_json) {
 
 }  // namespace
 
-ParseResult ParseRequest(std::string_view line, const Params& params) {
+ParseResult ParseRequest(std::string_view line, const Params& params, Receiver receiver) {
   ParseResult result;
   try {
-    Parse(line, params, &result);
+    Parse(line, params, receiver, &result);
   } catch (const std::bad_alloc&) {
     result.ok = false;
     result.error = "out of memory";  // short: fits the string's own buffer, no allocation

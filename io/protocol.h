@@ -6,9 +6,9 @@
 // Request: {"cmd": NAME, ...fields..., "id": optional}. Every request gets
 // exactly one reply: {"ok": true, "id": ...} or
 // {"ok": false, "error": "what was wrong and what is allowed", "id": ...}.
-// The fields are those of the scenario files' commands (config/loader.cc,
-// DESIGN.md §6), checked with the same ValidateCommand; unknown commands and
-// unknown fields are errors.
+// The fields are those of the scenario files' commands (one table,
+// core/commands.h kCommandFields), checked with the same ValidateCommand;
+// unknown commands and unknown fields are errors.
 #pragma once
 
 #include <cstddef>
@@ -55,10 +55,16 @@ struct ParseResult {
   std::string id_json;
 };
 
+/// Who receives the requests: a live node (`diffctl run`: motion commands)
+/// or a replay (`diffctl replay`: its timeline). Both take status and auth.
+enum class Receiver { kLive, kReplay };
+
 /// Parses and validates one line (without its newline; a trailing '\r' is
 /// ignored). `params` gives the limits, the field and the planner's
-/// capacities. Never throws.
-ParseResult ParseRequest(std::string_view line, const Params& params);
+/// capacities; the lists of commands in errors name those `receiver` takes.
+/// Never throws.
+ParseResult ParseRequest(std::string_view line, const Params& params,
+                         Receiver receiver = Receiver::kLive);
 
 /// {"ok":true[,"id":ID]}\n
 std::string EncodeOk(std::string_view id_json);

@@ -472,8 +472,17 @@ TEST(ScenarioCommands, WrongFieldValues) {
   EXPECT_THAT(
       ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_velocity, v: 0.1, angle: 0, frame: body}\n"),
       HasSubstr("commands[0].frame: unknown choice (got body; allowed: world, robot)"));
-  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_point, x: 0, y: 0, tolerance: 0}\n"),
-              HasSubstr("commands[0].tolerance: out of range (got 0; allowed: tolerance > 0 [m])"));
+  // One rule for a tolerance, (0, 1] m, with the protocol's message: 0 and 2 alike.
+  for (const char* bad : {"0", "2"}) {
+    EXPECT_EQ(ScenarioErrorOf(std::string("commands:\n  - {t: 0, cmd: set_point, x: 0, y: 0, "
+                                          "tolerance: ") +
+                              bad + "}\n"),
+              std::string("scenarios/x.yaml:2: commands[0] (set_point): tolerance = ") + bad +
+                  " m is outside (0, 1] m (leave it out for supervisor.arrival_tolerance)");
+  }
+  EXPECT_THAT(ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_trajectory, points: [[0, 0], [1, 1]], "
+                              "tolerances: [0.1, 0]}\n"),
+              HasSubstr("commands[0] (set_trajectory): points[1].tolerance = 0 m is outside (0, 1] m"));
   EXPECT_THAT(
       ScenarioErrorOf("commands:\n  - {t: 0, cmd: set_trajectory, points: [[0, 0], [1]]}\n"),
       HasSubstr("commands[0].points[1]: expected a point (got [1]; allowed: a list of points [x, "
@@ -573,6 +582,68 @@ TEST(ScenarioEvents, FieldsAreValidatedFirst) {
               HasSubstr("events[0].force[1]: expected a number (got x;"));
   EXPECT_THAT(ScenarioErrorOf("events:\n  - {t: 1, event: kidnap, pose: [0, 0, 0], wheel: left}\n"),
               HasSubstr("events[0].wheel: unknown field of kidnap (allowed: t, event, pose)"));
+}
+
+// ---- input size --------------------------------------------------------------------
+
+// A scenario with one follow_path of `points` points, one short line each.
+std::string PathScenario(int points, const std::string& head = "") {
+  std::string text = head + "duration: 5\ncommands:\n  - t: 0\n    cmd: follow_path\n    v: 0.2\n"
+                            "    points:\n";
+  for (int i = 0; i < points; ++i) text += "      - [" + std::to_string(i % 2) + ", 0." + std::to_string(i % 7) + "]\n";
+  return text;
+}
+
+TEST(ScenarioInputSize, PointCountIsCheckedBeforeThePointsAreRead) {
+  // planner.max_path_points (a scenario may lower it): one over names the key and the limit.
+  const std::string head = "planner: {max_path_points: 100}\n";
+  EXPECT_NO_THROW(Load(PathScenario(100, head)));
+  EXPECT_EQ(ScenarioErrorOf(PathScenario(101, head)),
+            "scenarios/x.yaml:8: commands[0].points: 101 points exceed planner.max_path_points = "
+            "100");
+  EXPECT_THAT(ScenarioErrorOf("planner: {max_trajectory_points: 2}\ncommands:\n  - {t: 0, cmd: "
+                              "set_trajectory, points: [[0, 0], [1, 0], [1, 1]]}\n"),
+              HasSubstr("commands[0].points: 3 points exceed planner.max_trajectory_points = 2"));
+  // A list far over the default (20000) stops at its count, whatever its points hold.
+  std::string text = "commands:\n  - {t: 0, cmd: follow_path, v: 0.2, points: [";
+  for (int i = 0; i < 30000; ++i) text += i == 0 ? "x" : ", x";
+  text += "]}\n";
+  EXPECT_THAT(ScenarioErrorOf(text),
+              HasSubstr("commands[0].points: 30000 points exceed planner.max_path_points = 20000"));
+}
+
+class ScenarioFileSize : public TempFiles {};
+
+TEST_F(ScenarioFileSize, AFileOverTheLimitIsRefusedBeforeItIsRead) {
+  // A 20 MiB file of valid YAML: refused by its size, with the file and the limit.
+  const fs::path big = dir_ / "big.yaml";
+  {
+    std::ofstream out(big, std::ios::binary);
+    const std::string line = "# " + std::string(1021, 'x') + "\n";  // 1 KiB
+    for (int i = 0; i < 20 * 1024; ++i) out << line;
+    out << "duration: 5\n";
+  }
+  ASSERT_GT(fs::file_size(big), kMaxInputFileBytes);
+  EXPECT_EQ(ErrorOf([&] { LoadScenarioFile(big.string()); }),
+            big.string() + ": the scenario file is 20.0 MiB; at most 16 MiB allowed");
+  EXPECT_EQ(ErrorOf([&] { LoadConfigFile(big.string()); }),
+            big.string() + ": the config file is 20.0 MiB; at most 16 MiB allowed");
+  // A scenario naming it as its config: the config's size, named.
+  const std::string scenario = Write("s.yaml", "config: big.yaml\n");
+  EXPECT_EQ(ErrorOf([&] { LoadScenarioFile(scenario); }),
+            (dir_ / "big.yaml").lexically_normal().string() +
+                ": the config file is 20.0 MiB; at most 16 MiB allowed");
+  // Just at the limit: read. It is a list, not a map, found at once: that error,
+  // not the size's, says the file was read.
+  fs::resize_file(big, 0);
+  {
+    std::ofstream out(big, std::ios::binary);
+    out << "- a\nb: c\n";
+  }
+  fs::resize_file(big, kMaxInputFileBytes);  // the rest: NUL bytes, never reached
+  ASSERT_EQ(fs::file_size(big), kMaxInputFileBytes);
+  EXPECT_THAT(ErrorOf([&] { LoadScenarioFile(big.string()); }),
+              StartsWith(big.string() + ":1: (top level): expected a map (got [a]"));
 }
 
 }  // namespace

@@ -186,11 +186,21 @@ TEST_F(ValidateCommandTest, SetPointErrors) {
               "set_point: y = -2.25 m is outside the field [-2, 2] m (field.y_min..field.y_max)"));
   EXPECT_TRUE(Rejects(Point({.x_m = 0, .y_m = 0, .h_rad = kNaN, .has_heading = true}),
                       "set_point: h is not a finite number (got nan)"));
-  EXPECT_TRUE(Rejects(
-      Point({.tolerance_m = -0.01}),
-      "set_point: tolerance = -0.01 m is outside [0, 1] m (0 = supervisor.arrival_tolerance)"));
+  EXPECT_TRUE(Rejects(Point({.tolerance_m = -0.01}),
+                      "set_point: tolerance = -0.01 m is outside (0, 1] m (leave it out for "
+                      "supervisor.arrival_tolerance)"));
   EXPECT_TRUE(
-      Rejects(Point({.tolerance_m = 1.5}), "set_point: tolerance = 1.5 m is outside [0, 1] m"));
+      Rejects(Point({.tolerance_m = 1.5}), "set_point: tolerance = 1.5 m is outside (0, 1] m"));
+  // One rule: a given tolerance of 0 is out of range with the same message as 2;
+  // left out (0 without has_tolerance) it is supervisor.arrival_tolerance.
+  EXPECT_TRUE(Rejects(Point({.tolerance_m = 0.0, .has_tolerance = true}),
+                      "set_point: tolerance = 0 m is outside (0, 1] m (leave it out for "
+                      "supervisor.arrival_tolerance)"));
+  EXPECT_TRUE(Rejects(Point({.tolerance_m = 2.0, .has_tolerance = true}),
+                      "set_point: tolerance = 2 m is outside (0, 1] m (leave it out for "
+                      "supervisor.arrival_tolerance)"));
+  EXPECT_TRUE(Accepts(Point({.tolerance_m = 1.0, .has_tolerance = true})));
+  EXPECT_TRUE(Accepts(Point({.tolerance_m = 0.0})));
   EXPECT_TRUE(Rejects(Point({.tolerance_m = kNaN}),
                       "set_point: tolerance is not a finite number (got nan)"));
 }
@@ -213,7 +223,7 @@ TEST_F(ValidateCommandTest, SetTrajectoryErrors) {
       Rejects(Trajectory(points), "set_trajectory: points[0].h is not a finite number (got nan)"));
   points = {{.x_m = 0}, {.x_m = 0.5}, {.x_m = 1}, {.x_m = 1.5, .tolerance_m = 2}};
   EXPECT_TRUE(
-      Rejects(Trajectory(points), "set_trajectory: points[3].tolerance = 2 m is outside [0, 1] m"));
+      Rejects(Trajectory(points), "set_trajectory: points[3].tolerance = 2 m is outside (0, 1] m"));
 }
 
 // ---------------------------------------------------------- follow_path ----
@@ -286,6 +296,35 @@ TEST_F(ValidateCommandTest, NeverAllocates) {
   }
   EXPECT_EQ(allocations, 0);
   EXPECT_EQ(accepted, 5);  // velocity, turn, point, path(line), halt
+}
+
+// ------------------------------------------------------------ field table ----
+
+TEST(CommandFieldsTest, EveryTypeHasOneEntryUnderItsName) {
+  const CommandType types[] = {CommandType::kSetVelocity, CommandType::kSetAngularVelocity,
+                               CommandType::kSetPoint,    CommandType::kSetTrajectory,
+                               CommandType::kFollowPath,  CommandType::kHalt};
+  ASSERT_EQ(std::size(types), kCommandFields.size());
+  for (const CommandType type : types) {
+    const CommandFields& entry = FieldsOf(type);
+    EXPECT_EQ(entry.type, type);
+    EXPECT_EQ(entry.name, CommandName(type));
+    EXPECT_EQ(FindCommandFields(CommandName(type)), &entry);
+    // Names unique within the command; a number has a unit.
+    for (const CommandField& f : entry.fields()) {
+      EXPECT_EQ(FindField(entry, f.name), &f) << entry.name << "." << f.name;
+      if (f.type == FieldType::kNumber) {
+        EXPECT_FALSE(f.unit.empty()) << entry.name << "." << f.name;
+      }
+      EXPECT_FALSE(f.required && f.scenario_only) << entry.name << "." << f.name;
+    }
+  }
+  EXPECT_EQ(FindCommandFields("stop"), nullptr);
+  EXPECT_EQ(FindField(FieldsOf(CommandType::kHalt), "v"), nullptr);
+  // The watchdog may be turned off by a script only.
+  const CommandField* watchdog = FindField(FieldsOf(CommandType::kSetVelocity), "watchdog");
+  ASSERT_NE(watchdog, nullptr);
+  EXPECT_TRUE(watchdog->scenario_only);
 }
 
 }  // namespace

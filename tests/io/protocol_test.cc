@@ -14,10 +14,13 @@
 #include <string>
 #include <vector>
 
+#include "config/scenario.h"
+
 namespace diffctl {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 using ::testing::StartsWith;
 
 // Default Params (core/params.h): limits.v_max 0.5 m/s, limits.w_max 6 rad/s,
@@ -364,9 +367,27 @@ TEST(ParseRequestTest, DuplicateFields) {
 
 // ---- cmd and fields ------------------------------------------------------------------
 
+// What a live node takes (the default receiver); a replay takes its timeline instead.
 const char kCommandList[] =
     "set_velocity, set_angular_velocity, set_point, set_trajectory, follow_path, halt, status, "
-    "auth, replay_seek, replay_speed";
+    "auth";
+const char kReplayCommandList[] = "status, auth, replay_seek, replay_speed";
+
+TEST(ParseRequestTest, CommandListsNameWhatTheReceiverTakes) {
+  const ParseResult live = ParseRequest(R"({"cmd":"stop"})", kDefaults, Receiver::kLive);
+  EXPECT_EQ(live.error, std::string("unknown command 'stop' (allowed: ") + kCommandList + ")");
+  EXPECT_THAT(live.error, Not(HasSubstr("replay_")));
+  const ParseResult replay = ParseRequest(R"({"cmd":"stop"})", kDefaults, Receiver::kReplay);
+  EXPECT_EQ(replay.error,
+            std::string("unknown command 'stop' (allowed: ") + kReplayCommandList + ")");
+  EXPECT_EQ(ParseRequest("{}", kDefaults, Receiver::kReplay).error,
+            std::string("missing field 'cmd' (a request is {\"cmd\": NAME, ...} with NAME one "
+                        "of: ") +
+                kReplayCommandList + ")");
+  // Each is still parsed, so that the server says why it does not take it.
+  EXPECT_TRUE(ParseRequest(R"({"cmd":"replay_seek","t":1})", kDefaults, Receiver::kLive).ok);
+  EXPECT_TRUE(ParseRequest(R"({"cmd":"halt"})", kDefaults, Receiver::kReplay).ok);
+}
 
 TEST(ParseRequestTest, Cmd) {
   EXPECT_EQ(
@@ -467,15 +488,18 @@ TEST(ParseRequestTest, Frame) {
 
 TEST(ParseRequestTest, Tolerance) {
   const std::string head = R"({"cmd":"set_point","x":0,"y":0,"tolerance":)";
-  EXPECT_EQ(ErrorOf(head + "0}"),
-            "set_point: field 'tolerance' must be > 0 m (got 0; leave it out for "
-            "supervisor.arrival_tolerance)");
-  EXPECT_THAT(ErrorOf(head + "-0.01}"), HasSubstr("must be > 0 m (got -0.01;"));
+  // One rule, (0, 1] m, and one message for 0 and 2 alike.
+  const std::string rule = " m is outside (0, 1] m (leave it out for supervisor.arrival_tolerance)";
+  EXPECT_EQ(ErrorOf(head + "0}"), "set_point: tolerance = 0" + rule);
+  EXPECT_EQ(ErrorOf(head + "2}"), "set_point: tolerance = 2" + rule);
+  EXPECT_EQ(ErrorOf(head + "-0.01}"), "set_point: tolerance = -0.01" + rule);
+  EXPECT_EQ(ErrorOf(head + "1.5}"), "set_point: tolerance = 1.5" + rule);
   EXPECT_THAT(ErrorOf(head + "\"0.1\"}"),
               HasSubstr("field 'tolerance' must be a number [m] (got a string"));
-  // Above 1 m: ValidateCommand's limit.
-  EXPECT_EQ(ErrorOf(head + "1.5}"),
-            "set_point: tolerance = 1.5 m is outside [0, 1] m (0 = supervisor.arrival_tolerance)");
+  const Request r = RequestOf(head + "1}");
+  EXPECT_EQ(r.command.target.tolerance_m, 1.0);
+  EXPECT_TRUE(r.command.target.has_tolerance);
+  EXPECT_FALSE(RequestOf(R"({"cmd":"set_point","x":0,"y":0})").command.target.has_tolerance);
 }
 
 TEST(ParseRequestTest, Points) {
@@ -515,12 +539,13 @@ TEST(ParseRequestTest, Tolerances) {
             "set_trajectory: field 'tolerances' has 1 number but points has 2 points (one "
             "tolerance per point)");
   EXPECT_THAT(ErrorOf(head + "[0.1,0.1,0.1]}"), HasSubstr("has 3 numbers but points has 2"));
-  EXPECT_THAT(ErrorOf(head + "[0.1,0]}"),
-              HasSubstr("set_trajectory: field 'tolerances[1]' must be > 0 m (got 0;"));
+  EXPECT_EQ(ErrorOf(head + "[0.1,0]}"),
+            "set_trajectory: points[1].tolerance = 0 m is outside (0, 1] m (leave it out for "
+            "supervisor.arrival_tolerance)");
   EXPECT_THAT(ErrorOf(head + "[\"a\",0.1]}"),
               HasSubstr("field 'tolerances[0]' must be a number [m] (got a string: \"a\")"));
   EXPECT_EQ(ErrorOf(head + "[0.1,2]}"),
-            "set_trajectory: points[1].tolerance = 2 m is outside [0, 1] m (0 = "
+            "set_trajectory: points[1].tolerance = 2 m is outside (0, 1] m (leave it out for "
             "supervisor.arrival_tolerance)");
 }
 
@@ -878,6 +903,115 @@ TEST(ProtocolRobustnessTest, RandomAndMutatedLines) {
   EXPECT_FALSE(framer.partial());
   EXPECT_GT(lines, 19000u);  // a '\n' among the random bytes adds lines; too-long ones remove
   EXPECT_GT(accepted, 0u);   // some mutations keep a request valid
+}
+
+// ---- One command table for the files and the protocol ---------------------------------
+
+// A valid value of a field of the table, written as JSON (which YAML reads too).
+std::string ValueOf(const CommandField& f) {
+  switch (f.type) {
+    case FieldType::kNumber:
+      return "0.1";
+    case FieldType::kFrame:
+      return "\"robot\"";
+    case FieldType::kBool:
+      return "true";
+    case FieldType::kPoints:
+      return "[[0, 0], [1, 0]]";
+    case FieldType::kPointsH:
+      return "[[0, 0], [1, 0, 0.5]]";
+    case FieldType::kTolerances:
+      return "[0.1, 0.1]";  // one per point of kPoints/kPointsH above
+    case FieldType::kString:
+      return "\"x\"";
+  }
+  return "null";
+}
+
+// The command with the given fields, as one JSON object's members after "cmd".
+std::string Request(const CommandFields& c, const std::vector<const CommandField*>& fields,
+                    const std::string& extra = "") {
+  std::string text = "\"cmd\": \"" + std::string(c.name) + "\"";
+  for (const CommandField* f : fields) text += ", \"" + std::string(f->name) + "\": " + ValueOf(*f);
+  return text + extra;
+}
+
+// "" when the protocol takes the request, else its error.
+std::string ProtocolError(const std::string& members) {
+  return ParseRequest("{" + members + "}", kDefaults).error;
+}
+
+// "" when a scenario file takes the request as a command, else the loader's error.
+std::string LoaderError(const std::string& members) {
+  try {
+    LoadScenarioText("duration: 5\ncommands:\n  - {\"t\": 0, " + members + "}\n", "table.yaml",
+                     ".");
+    return "";
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+}
+
+TEST(CommandTableTest, FilesAndTheProtocolTakeTheSameFieldsForEveryCommand) {
+  for (const CommandFields& c : kCommandFields) {
+    SCOPED_TRACE(std::string(c.name));
+    std::vector<const CommandField*> required;
+    for (const CommandField& f : c.fields()) {
+      if (f.required) required.push_back(&f);
+    }
+    // The required fields alone: both take it.
+    EXPECT_EQ(ProtocolError(Request(c, required)), "");
+    EXPECT_EQ(LoaderError(Request(c, required)), "");
+    for (const CommandField& f : c.fields()) {
+      SCOPED_TRACE(std::string(f.name));
+      if (f.required) {
+        // Without it: both refuse, naming it as missing.
+        std::vector<const CommandField*> without;
+        for (const CommandField* r : required) {
+          if (r != &f) without.push_back(r);
+        }
+        EXPECT_THAT(ProtocolError(Request(c, without)),
+                    HasSubstr("missing required field '" + std::string(f.name) + "'"));
+        EXPECT_THAT(LoaderError(Request(c, without)),
+                    HasSubstr("." + std::string(f.name) + ": missing required field"));
+        continue;
+      }
+      // An optional field: a file takes every one, a client all but the scenario-only ones.
+      std::vector<const CommandField*> with = required;
+      with.push_back(&f);
+      EXPECT_EQ(LoaderError(Request(c, with)), "");
+      if (f.scenario_only) {
+        EXPECT_THAT(ProtocolError(Request(c, with)),
+                    HasSubstr("unknown field '" + std::string(f.name) + "'"));
+      } else {
+        EXPECT_EQ(ProtocolError(Request(c, with)), "");
+      }
+    }
+    // A field the table does not have: both refuse it.
+    EXPECT_THAT(ProtocolError(Request(c, required, ", \"bogus\": 1")),
+                HasSubstr("unknown field 'bogus'"));
+    EXPECT_THAT(LoaderError(Request(c, required, ", \"bogus\": 1")),
+                HasSubstr("bogus: unknown field of " + std::string(c.name)));
+  }
+}
+
+TEST(CommandTableTest, EveryFieldHasItsUnitInTheProtocolsMessages) {
+  // A wrong type names the table's unit: the codec reads it from the table.
+  for (const CommandFields& c : kCommandFields) {
+    for (const CommandField& f : c.fields()) {
+      if (f.type != FieldType::kNumber || f.scenario_only) continue;
+      std::vector<const CommandField*> fields;
+      for (const CommandField& g : c.fields()) {
+        if (g.required && &g != &f) fields.push_back(&g);
+      }
+      const std::string members =
+          Request(c, fields, ", \"" + std::string(f.name) + "\": \"text\"");
+      EXPECT_THAT(ProtocolError(members),
+                  HasSubstr("field '" + std::string(f.name) + "' must be a number [" +
+                            std::string(f.unit) + "]"))
+          << c.name;
+    }
+  }
 }
 
 }  // namespace
