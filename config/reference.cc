@@ -5,14 +5,15 @@
 
 #include "config/scenario.h"
 #include "config/schema.h"
+#include "core/commands.h"
 
 namespace diffctl {
 namespace {
 
-std::string Availability(const KeySpec& key) {
-  if (key.availability.in_effect) return "since issue " + std::to_string(key.availability.issue);
-  return "not yet: with issue " + std::to_string(key.availability.issue) + " (" +
-         std::string(key.availability.what) + ")";
+// The description, with a key that does nothing yet marked so.
+std::string Description(const KeySpec& key) {
+  if (key.availability.in_effect) return std::string(key.doc);
+  return std::string(key.doc) + " (not in effect yet: " + std::string(key.availability.what) + ")";
 }
 
 // Text for a markdown table cell: a literal '|' would end the cell.
@@ -28,16 +29,16 @@ std::string Cell(std::string_view text) {
 // One markdown table of the keys of a section.
 std::string SectionTable(std::string_view section, const Scenario& defaults) {
   std::string out = "### " + std::string(section) + "\n\n";
-  out += "| key | default | unit | range | in effect since / arriving with | description |\n";
-  out += "|---|---|---|---|---|---|\n";
+  out += "| key | default | unit | range | description |\n";
+  out += "|---|---|---|---|---|\n";
   const std::string head = std::string(section) + ".";
   for (const KeySpec& key : Schema()) {
     if (!key.path.starts_with(head)) continue;
     const std::string unit = key.value.unit.empty() ? "—" : std::string(key.value.unit);
     out += "| `" + std::string(key.path.substr(head.size())) + "` | `" +
            FormatValue(key.value, key.read(defaults)) + "` | " + unit + " | " +
-           Cell(AllowedText(key.value, /*with_unit=*/false)) + " | " + Availability(key) + " | " +
-           Cell(key.doc) + " |\n";
+           Cell(AllowedText(key.value, /*with_unit=*/false)) + " | " + Cell(Description(key)) +
+           " |\n";
   }
   return out + "\n";
 }
@@ -55,7 +56,7 @@ sections `robot`, `motor`, `encoder`, `limits`, `controller`, `planner`,
 key that is not given keeps its built-in default (the *default* column).
 `profiles/rac.yaml` is the chapter's robot and spells every default out.
 
-A **scenario** (`scenarios/*.yaml`, DESIGN.md §6) names a config with
+A **scenario** (`scenarios/*.yaml`, [below](#scenario-files)) names a config with
 `config:` and may override any key of it under the same section name. The
 overrides are merged key by key: `controller: {kx: 2}` changes `kx` and
 keeps every other controller key of the config. Without `config:` the
@@ -83,10 +84,17 @@ given), and `controller.period × runtime.physics_rate` and
 `supervisor.period × runtime.physics_rate` must be whole numbers (within
 1e-6): the lockstep simulator steps the plant on an integer grid.
 
-**Not in effect yet.** A key whose *in effect* column says "not yet" would
-be read and validated but do nothing in this version, and setting it to a
-value other than its default would give a warning `<key> = <value> has no
-effect yet (...)` (restating a default, as `profiles/rac.yaml` does, is
+**Size.** A config or scenario file is at most 16 MiB: a larger one is
+refused before it is read (`<file>: the scenario file is 46.2 MiB; at most 16
+MiB allowed`). A command's point list is counted before its points are read:
+more than `planner.max_path_points` (`follow_path`) or
+`planner.max_trajectory_points` (`set_trajectory`) points is an error
+`<file>:<line>: commands[i].points: <n> points exceed <key> = <limit>`.
+
+**Not in effect yet.** A key whose description says "not in effect yet"
+would be read and validated but do nothing in this version, and setting it
+to a value other than its default would give a warning `<key> = <value> has
+no effect yet (...)` (restating a default, as `profiles/rac.yaml` does, is
 quiet). Every key is in effect in this version. Likewise the keys of the gain mode
 not chosen (`kx`, `ky`, `kh` under `controller.gains: bandwidth`;
 `bandwidth`, `damping`, `longitudinal_bandwidth`, `schedule_speed_min`
@@ -100,7 +108,7 @@ events `block_wheel` and `push` are refused: they need `plant.model: dynamic`.
 
 constexpr std::string_view kScenarioIntro = R"(## Scenario files
 
-A scenario file (DESIGN.md §6) has these top-level keys; any other is an error.
+A scenario file has these top-level keys; any other is an error.
 
 | key | default | unit | range | description |
 |---|---|---|---|---|
@@ -115,24 +123,21 @@ A scenario file (DESIGN.md §6) has these top-level keys; any other is an error.
 
 )";
 
-constexpr std::string_view kScenarioOutro = R"(### commands
+constexpr std::string_view kCommandsIntro = R"(### commands
 
 A list of maps `{t: <s>, cmd: <name>, <fields>...}`: the protocol's
-commands (DESIGN.md §5) sent at simulated time `t`, 0 <= t <= duration [s].
-They are sorted by `t` (stably: commands with the same `t` keep their
-order). Each one is checked like a protocol command (finite, within the
-limits and the field, within the planner's capacities); a rejected one is
-an error `<file>:<line>: commands[i] (<cmd>): <why>`.
+commands ([protocol.md](protocol.md)) sent at simulated time `t`,
+0 <= t <= duration [s], with the same fields (one table,
+`core/commands.h`, serves both). They are sorted by `t` (stably: commands
+with the same `t` keep their order). Each one is checked like a protocol
+command (finite, within the limits and the field, within the planner's
+capacities); a rejected one is an error `<file>:<line>: commands[i] (<cmd>): <why>`.
 
 | cmd | required fields | optional fields |
 |---|---|---|
-| `set_velocity` | `v` [m/s], `angle` [rad] | `w` [rad/s]; `frame`: `world` (default) or `robot` (angle relative to the heading) |
-| `set_angular_velocity` | `w` [rad/s] | |
-| `set_point` | `x`, `y` [m] | `h` [rad]; `tolerance` [m] > 0 (default `supervisor.arrival_tolerance`) |
-| `set_trajectory` | `points`: a list of `[x, y]` or `[x, y, h]` [m, m, rad] | `tolerances`: one per point [m] |
-| `follow_path` | `points`: a list of at least two `[x, y]` [m]; `v` [m/s] | |
-| `halt` | | |
+)";
 
+constexpr std::string_view kEvents = R"(
 ### events
 
 A list of maps `{t: <s>, event: <name>, <fields>...}`, 0 <= t <= duration [s],
@@ -148,6 +153,49 @@ need `plant.model: dynamic`.
 | `push` | `duration` [s], `force`: `[fx, fy]` [N], world frame |
 )";
 
+// One field of the commands table: its name, type and unit, and what a
+// scenario should know of its values.
+std::string FieldText(const CommandField& f) {
+  std::string name = "`";
+  name.append(f.name).append("`");
+  switch (f.type) {
+    case FieldType::kNumber:
+      if (f.name == "tolerance") {
+        return name + " [m], 0 < tolerance <= 1 (default `supervisor.arrival_tolerance`)";
+      }
+      return name + " [" + std::string(f.unit) + "]";
+    case FieldType::kFrame:
+      return name + ": `world` (default) or `robot` (angle relative to the heading)";
+    case FieldType::kBool:
+      return name + ": `false` (default) or `true`, whether the velocity watchdog stops it "
+                    "(scenario files only: a client's velocity commands are always watched)";
+    case FieldType::kPoints:
+      return name + ": a list of at least two `[x, y]` [m]";
+    case FieldType::kPointsH:
+      return name + ": a list of `[x, y]` or `[x, y, h]` [m, m, rad]";
+    case FieldType::kTolerances:
+      return name + ": one per point [m], each 0 < t <= 1";
+    case FieldType::kString:
+      return name + ": a string";
+  }
+  return name;
+}
+
+// The commands and their fields, from the table the loader and the protocol read.
+std::string CommandsTable() {
+  std::string out(kCommandsIntro);
+  for (const CommandFields& c : kCommandFields) {
+    std::string required, optional;
+    for (const CommandField& f : c.fields()) {
+      std::string& list = f.required ? required : optional;
+      if (!list.empty()) list += "; ";
+      list += FieldText(f);
+    }
+    out += "| `" + std::string(c.name) + "` | " + Cell(required) + " | " + Cell(optional) + " |\n";
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string RenderConfigReference() {
@@ -160,7 +208,8 @@ std::string RenderConfigReference() {
   for (std::string_view section : SectionNames(KeyScope::kScenario)) {
     out += SectionTable(section, defaults);
   }
-  out += kScenarioOutro;
+  out += CommandsTable();
+  out += kEvents;
   return out;
 }
 

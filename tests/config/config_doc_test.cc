@@ -11,6 +11,7 @@
 
 #include "config/reference.h"
 #include "config/schema.h"
+#include "core/commands.h"
 
 namespace diffctl {
 namespace {
@@ -41,11 +42,23 @@ TEST(ConfigDoc, HasARowForEveryKey) {
     EXPECT_THAT(doc, testing::HasSubstr("| `" + name + "` |")) << key.path;
   }
   EXPECT_THAT(doc, testing::HasSubstr("### controller\n"));
-  EXPECT_THAT(doc, testing::HasSubstr("| `kx` | `1` | 1/s | 0 < kx <= 100 | since issue 2 |"));
-  EXPECT_THAT(doc, testing::HasSubstr("| `damping` | `auto` | — | auto, or 0 < damping <= 10 | "
-                                      "since issue 5 |"));
+  EXPECT_THAT(doc, testing::HasSubstr("| `kx` | `1` | 1/s | 0 < kx <= 100 | "));
+  EXPECT_THAT(doc, testing::HasSubstr("| `damping` | `auto` | — | auto, or 0 < damping <= 10 | "));
   EXPECT_THAT(doc, testing::HasSubstr("| `command_timeout` | `0.5` | s | 0 <= command_timeout <= "
-                                      "1000 | since issue 7 |"));
+                                      "1000 | "));
+  // The product's reference: no history of how it was built, no internal documents.
+  EXPECT_THAT(doc, testing::Not(testing::HasSubstr("issue")));
+  EXPECT_THAT(doc, testing::Not(testing::HasSubstr("DESIGN.md")));
+  // The commands' table is the one the loader and the protocol read.
+  for (const CommandFields& c : kCommandFields) {
+    EXPECT_THAT(doc, testing::HasSubstr("| `" + std::string(c.name) + "` | ")) << c.name;
+    for (const CommandField& f : c.fields()) {
+      EXPECT_THAT(doc, testing::HasSubstr("`" + std::string(f.name) + "`")) << f.name;
+    }
+  }
+  EXPECT_THAT(doc, testing::HasSubstr("| `set_point` | `x` [m]; `y` [m] | `h` [rad]; `tolerance` [m], "
+                                      "0 < tolerance <= 1"));
+  EXPECT_THAT(doc, testing::HasSubstr("at most 16 MiB"));
   EXPECT_THAT(doc, testing::HasSubstr("### server\n"));
   EXPECT_THAT(doc, testing::HasSubstr("### commands"));
   EXPECT_THAT(doc, testing::HasSubstr("### events"));
