@@ -1,7 +1,9 @@
 #include "apps/tune.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -28,6 +30,46 @@ void PrintPrediction(const StepPrediction& p, const char* title) {
              "{:.3g} s, {} clamped cycles\n",
              Ms(p.sampled_settle_s), Mm(p.sampled_overshoot_m), Mm(p.sampled_rms_y_m),
              p.duration_s, p.sampled_saturated_cycles);
+}
+
+// The grid of --search around the design's ω_n: SearchGains's coarse grid
+// (runtime/tuning.h); its refinement steps half a spacing further, and what
+// falls outside is left out, so that the answer is inside what was printed.
+struct SearchGrid {
+  static constexpr double kOmegaLo = 0.5, kOmegaHi = 1.5;  // × the design's ω_n
+  static constexpr double kZetaLo = 0.7, kZetaHi = 1.4;
+  double omega_design = 0;  // [rad/s]
+  double omega_lo() const { return kOmegaLo * omega_design; }
+  double omega_hi() const { return kOmegaHi * omega_design; }
+  bool Contains(const GainCandidate& c) const {
+    constexpr double kSlack = 1e-9;  // the grid's own points, computed by multiplication
+    return c.omega_n >= omega_lo() * (1 - kSlack) && c.omega_n <= omega_hi() * (1 + kSlack) &&
+           c.zeta >= kZetaLo - kSlack && c.zeta <= kZetaHi + kSlack;
+  }
+};
+
+// The design the search starts from: the scenario's robot under bandwidth
+// gains, with every bound on ω_n.
+GainDesign BandwidthDesignOf(const Scenario& scenario) {
+  Params p = scenario.params;
+  p.controller.gains = GainMode::kBandwidth;
+  return DesignGains(p, GainContextOf(scenario));
+}
+
+// The search measures one scenario; the design's bounds hold for any path,
+// speed and disturbance. A best ω_n above the smallest bound is said so.
+void PrintAboveBound(const GainCandidate& best, const GainDesign& design) {
+  if (design.bounds.empty()) return;
+  const auto binding = std::min_element(
+      design.bounds.begin(), design.bounds.end(),
+      [](const BandwidthBound& a, const BandwidthBound& b) { return a.omega_n < b.omega_n; });
+  if (best.omega_n <= binding->omega_n * (1 + 1e-9)) return;
+  fmt::print("\nnote: the best ω_n = {:.4g} rad/s is above the design's binding bound, ω_n ≤ "
+             "{:.4g} rad/s ({}: {}).\n"
+             "  It did better on this scenario, which does not reach what the bound guards "
+             "against; the bound holds for any path, speed and disturbance. Keep ω_n at or below "
+             "{:.4g} rad/s unless the scenario is the robot's whole job.\n",
+             best.omega_n, binding->omega_n, binding->name, binding->why, binding->omega_n);
 }
 
 }  // namespace
@@ -93,10 +135,22 @@ int RunTune(const TuneOptions& o) {
   so.seeds = o.seeds;
   ProgressBar bar(ProgressMode::kAuto, ProgressUnit::kRuns);  // a terminal, a search over 0.3 s
   so.progress = [&bar](int done, int total) { bar.Update(done, total); };
-  fmt::print("search over ω_n in [0.5, 1.5] × {:.4g} rad/s and ζ in [0.7, 1.4] on {}, {} seed(s):\n",
-             design.schedule.omega_n, o.scenario_path, so.seeds);
-  const GainSearchResult r = SearchGains(scenario, so);
+  fmt::print("searching bandwidth ω_n and damping ζ on {}, {} seed(s) a candidate:\n",
+             o.scenario_path, so.seeds);
+  GainSearchResult r = SearchGains(scenario, so);
   bar.Finish();
+  // The grid is centred on the design's ω_n for bandwidth gains (SearchGains's
+  // auto_omega_n): what is printed is what is ranked.
+  const SearchGrid grid{r.auto_omega_n};
+  fmt::print("  grid: ω_n in [{:.4g}, {:.4g}] rad/s ({} to {} × the design's {:.4g} rad/s), ζ in "
+             "[{:.3g}, {:.3g}]\n",
+             grid.omega_lo(), grid.omega_hi(), SearchGrid::kOmegaLo, SearchGrid::kOmegaHi,
+             r.auto_omega_n, SearchGrid::kZetaLo, SearchGrid::kZetaHi);
+  std::erase_if(r.ranked, [&](const GainCandidate& c) { return !grid.Contains(c); });
+  if (r.ranked.empty()) {
+    fmt::print("no candidate inside the grid\n");
+    return 1;
+  }
   fmt::print("  {:>8}  {:>5}  {:>12}  {:>9}  {:>10}\n", "ω_n", "ζ", "RMS", "saturated", "cost");
   const std::size_t shown = std::min<std::size_t>(8, r.ranked.size());
   for (std::size_t i = 0; i < shown; ++i) {
@@ -115,6 +169,7 @@ int RunTune(const TuneOptions& o) {
     fmt::print("no candidate ran safely (every run aborted or faulted)\n");
     return 1;
   }
+  PrintAboveBound(best, BandwidthDesignOf(scenario));
   fmt::print("\npaste into the config (or the scenario):\ncontroller:\n  gains: bandwidth\n"
              "  bandwidth: {:.4g}\n  damping: {:.3g}\n",
              best.omega_n, best.zeta);

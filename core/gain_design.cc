@@ -99,11 +99,14 @@ GainDesign DesignGains(const Params& p, const GainContext& context) {
   };
   if (inner) {
     bound("inner loop", c.reference_bandwidth / 5.0,
-          Printf("a_m/5 = %.4g/5: the MRAC reference model is five times faster (P9)",
-                      c.reference_bandwidth));
+          Printf("a_m/5 = %.4g/5: the MRAC reference model (controller.reference_bandwidth) "
+                 "stays five times faster than the tracking",
+                 c.reference_bandwidth));
   }
   bound("control period", 0.12 / T,
-        Printf("0.12/T_c = 0.12/%.4g s: the sampled loop keeps its phase margin (P9)", T));
+        Printf("0.12/T_c = 0.12/%.4g s: sampled every controller.period, the loop keeps its "
+               "phase margin",
+               T));
   bound("turn rate", cap.turn_rate_avail_radps / (2.0 * s.zeta * kStepHeading_rad),
         Printf("Ω/(2ζ·0.3 rad) = %.4g/(2·%.3g·0.3): a 0.3 rad heading error fits the "
                     "turn rate",
@@ -155,8 +158,9 @@ GainDesign DesignGains(const Params& p, const GainContext& context) {
   }
   if (a_r > p.limits.accel_max_mps2 / 1.2 + 1e-12 || alpha_r > p.limits.angular_accel_max_radps2 / 1.2 + 1e-12) {
     d.notes.push_back(
-        "the planner's ramps leave less than the 1.2× headroom MATH.md §10 P1 asks of the "
-        "reference model's limits");
+        "the planner's ramps (planner.accel, planner.turn_accel) leave less than 1.2× headroom "
+        "below limits.accel_max and limits.angular_accel_max, which the reference model needs "
+        "to follow them");
   }
   return d;
 }
