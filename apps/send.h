@@ -11,6 +11,9 @@
 
 namespace diffctl {
 
+inline constexpr int kDefaultCommandPort = 7070;     // `diffctl run --listen`'s default
+inline constexpr double kRenewInterval_s = 0.2;       // --hold/--repeat: below the 0.5 s watchdog
+
 struct SendOptions {
   std::string to = "127.0.0.1:7070";
   std::string token, token_file;
@@ -18,7 +21,18 @@ struct SendOptions {
   std::vector<std::string> words;  // COMMAND ARGS...
   double timeout_s = 5.0;
   bool raw = false;  // print the reply line as it came
+  double hold_s = 0.0;  // --hold S: renew a velocity command for S seconds, then halt
+  bool repeat = false;  // --repeat: renew it until Ctrl-C, then halt
 };
+
+/// The server of --to: "HOST:PORT", "HOST" (port 7070), ":PORT" or "PORT"
+/// (host 127.0.0.1), "[V6]:PORT", "[V6]" or a bare IPv6 literal (port
+/// 7070). Throws std::invalid_argument naming what is wrong.
+struct SendAddress {
+  std::string host;
+  int port = kDefaultCommandPort;
+};
+SendAddress ParseSendAddress(const std::string& text);
 
 /// The request of `words` (e.g. {"set-point", "1", "0.5"}); throws
 /// std::invalid_argument naming the bad word and the command's usage.
