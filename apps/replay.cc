@@ -21,6 +21,7 @@ extern "C" void OnReplaySignal(int) { g_stop.store(true); }
 
 int RunReplay(const ReplayOptions& o) {
   const LogTable log = ReadLog(o.log_path);
+  for (const std::string& w : log.warnings) fmt::print(stderr, "diffctl: warning: {}\n", w);
   if (log.rows() == 0) throw std::runtime_error(fmt::format("{}: the log has no rows", o.log_path));
   std::string text;
   if (!o.config_path.empty()) text = "config: " + o.config_path + "\n";

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "apps/output_path.h"
 #include "io/log_reader.h"
 #include "io/report.h"
 
@@ -44,6 +45,7 @@ int RunReport(const ReportCliOptions& o) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   const LogTable log = ReadLog(o.log_path);
+  for (const std::string& w : log.warnings) fmt::print(stderr, "diffctl: warning: {}\n", w);
   const auto read = Clock::now();
 
   nlohmann::ordered_json summary;
@@ -66,6 +68,7 @@ int RunReport(const ReportCliOptions& o) {
       RenderReport(log, summary_path.empty() ? nullptr : &summary, options);
   const auto rendered = Clock::now();
 
+  MakeParentFolders(o.output_path, "report");
   std::ofstream out(o.output_path, std::ios::binary | std::ios::trunc);
   if (!out) throw std::runtime_error(fmt::format("{}: cannot write the report", o.output_path));
   out.write(html.data(), static_cast<std::streamsize>(html.size()));

@@ -2,6 +2,8 @@
 
 #include <cctype>
 #include <csignal>
+#include <filesystem>
+#include <system_error>
 #include <fstream>
 #include <sys/stat.h>
 #include <iostream>
@@ -10,6 +12,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "apps/output_path.h"
 #include "io/timing_json.h"
 #include "config/scenario.h"
 #include "io/command_server.h"
@@ -52,9 +55,28 @@ std::string ReadToken(const std::string& token, const std::string& token_file, s
   return line;
 }
 
+void CheckWebRoot(const std::string& web_root) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(web_root, ec)) {
+    throw std::runtime_error(fmt::format(
+        "--web-root '{}': {}", web_root,
+        fs::exists(web_root, ec) ? "not a directory" : "no such directory"));
+  }
+  if (!fs::is_regular_file(fs::path(web_root) / "index.html", ec)) {
+    throw std::runtime_error(fmt::format(
+        "--web-root '{}': the directory has no index.html (the page's files are built into "
+        "web/dist by ./dev build)",
+        web_root));
+  }
+}
+
 void SetCommonServerOptions(const std::string& web_root, double telemetry_rate_hz,
                             const std::string& token, const std::string& token_file,
                             const Params& params, ServerOptions* so) {
+  // A page not built yet in the default place is a page that says how to build
+  // it; a --web-root given is the user's and must hold the page.
+  if (!web_root.empty()) CheckWebRoot(web_root);
   so->web_root = web_root.empty() ? std::string(DIFFCTL_SOURCE_DIR) + "/web/dist" : web_root;
   so->telemetry_rate_hz = telemetry_rate_hz;
   std::string warning;
@@ -92,9 +114,13 @@ int RunRealtime(const RunOptions& o) {
     try {
       server->Start();
     } catch (const std::exception& e) {
-      throw std::runtime_error(fmt::format("{} (another diffctl run? --listen HOST:PORT picks another "
-                                           "address, --no-listen none)",
-                                           e.what()));
+      // Only a busy address suggests another run; other refusals say their own cause.
+      const std::string what = e.what();
+      if (what.find("in use") == std::string::npos) throw;
+      throw std::runtime_error(fmt::format(
+          "{} (another diffctl run? --listen and --http HOST:PORT pick other addresses, port 0 "
+          "any free one; --no-listen, --no-http none)",
+          what));
     }
     if (so.tcp) {  // even with -q: with port 0 this is the only way to know it
       fmt::print(stderr, "diffctl: commands on {}:{}{} (try: diffctl send --to {}:{} status)\n",
@@ -114,8 +140,16 @@ int RunRealtime(const RunOptions& o) {
     if (server) server->SetPort(nullptr);
   };
 
+  // The summary goes to --summary, or beside the log as its companion (X.csv → X.json);
+  // the folders are made before the run, not found missing after it.
+  std::string summary_path = o.summary_path;
+  if (summary_path.empty() && !o.log_path.empty()) summary_path = CompanionSummaryPath(o.log_path);
+  if (!summary_path.empty()) MakeParentFolders(summary_path, "summary");
   std::unique_ptr<CsvLogWriter> log;
-  if (!o.log_path.empty()) log = std::make_unique<CsvLogWriter>(o.log_path);
+  if (!o.log_path.empty()) {
+    MakeParentFolders(o.log_path, "log");
+    log = std::make_unique<CsvLogWriter>(o.log_path);
+  }
   g_stop.store(false);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -174,9 +208,6 @@ int RunRealtime(const RunOptions& o) {
                c.rate_limited.load(), c.auth_failures.load(), sum.watchdog_stops);
   }
 
-  // The summary goes to --summary, or beside the log as its companion (X.csv → X.json).
-  std::string summary_path = o.summary_path;
-  if (summary_path.empty() && !o.log_path.empty()) summary_path = CompanionSummaryPath(o.log_path);
   if (!summary_path.empty()) {
     nlohmann::ordered_json j;
     j["wall_s"] = sum.wall_s;

@@ -29,8 +29,9 @@ struct RunOptions {
 };
 
 /// What `run` and `replay` set alike on a server: the page's directory
-/// (empty: the repository's web/dist), the telemetry rate, the token (with a
-/// warning on stderr for a file others may read) and the limits.
+/// (empty: the repository's web/dist; given, it must be a directory with an
+/// index.html, else this throws naming it), the telemetry rate, the token
+/// (with a warning on stderr for a file others may read) and the limits.
 void SetCommonServerOptions(const std::string& web_root, double telemetry_rate_hz,
                             const std::string& token, const std::string& token_file,
                             const Params& params, ServerOptions* options);
