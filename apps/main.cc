@@ -213,6 +213,10 @@ CLI::App* AddSend(CLI::App& app, diffctl::SendOptions* o) {
                        "Ctrl-C halts at once")
           ->check(CLI::Range(0.0, 1e6));
   send->add_flag("--repeat", o->repeat, "As --hold, until Ctrl-C, then halt")->excludes(hold);
+  send->add_option("--every", o->every_s,
+                   "With --hold or --repeat: seconds between renewals (default 0.2; keep it below "
+                   "the server's supervisor.command_timeout)")
+      ->check(CLI::Range(0.01, 60.0));
   send->add_option("command", o->words,
                    "COMMAND ARGS... (see above); negative numbers as they are (set-point -1 -0.5) "
                    "or after -- (set-point -- -1 -0.5)");

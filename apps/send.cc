@@ -237,7 +237,7 @@ std::string ReplyError(const std::string& reply) {
   return "error: " + j.value("error", std::string("(no message)"));
 }
 
-// Renews `line` every kRenewInterval_s until `hold_s` has passed (0: until
+// Renews `line` every o.every_s until `hold_s` has passed (0: until
 // Ctrl-C), then sends halt. Returns the exit code.
 int Hold(CommandClient& client, const std::string& line, const SendOptions& o) {
   using Clock = std::chrono::steady_clock;
@@ -245,7 +245,7 @@ int Hold(CommandClient& client, const std::string& line, const SendOptions& o) {
   const auto end = start + std::chrono::duration_cast<Clock::duration>(
                                std::chrono::duration<double>(o.repeat ? 1e9 : o.hold_s));
   const auto interval = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(kRenewInterval_s));
+      std::chrono::duration<double>(o.every_s));
   g_stop.store(false);
   std::signal(SIGINT, OnSendSignal);
   std::signal(SIGTERM, OnSendSignal);

@@ -12,7 +12,6 @@
 namespace diffctl {
 
 inline constexpr int kDefaultCommandPort = 7070;     // `diffctl run --listen`'s default
-inline constexpr double kRenewInterval_s = 0.2;       // --hold/--repeat: below the 0.5 s watchdog
 
 struct SendOptions {
   std::string to = "127.0.0.1:7070";
@@ -23,6 +22,7 @@ struct SendOptions {
   bool raw = false;  // print the reply line as it came
   double hold_s = 0.0;  // --hold S: renew a velocity command for S seconds, then halt
   bool repeat = false;  // --repeat: renew it until Ctrl-C, then halt
+  double every_s = 0.2;  // --every: the renewal period, below supervisor.command_timeout (0.5 s)
 };
 
 /// The server of --to: "HOST:PORT", "HOST" (port 7070), ":PORT" or "PORT"

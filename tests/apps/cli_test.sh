@@ -264,6 +264,8 @@ wait_status '^t .*mode angular_velocity' && moving=1
 kill -INT "$rep"; wait "$rep"
 check "send --repeat: Ctrl-C halts and exits 0" "[ $? -eq 0 ] && [ -n '$moving' ] && grep -q 'then halted' '$tmp/rep' && grep -q 'interrupted' '$tmp/rep'"
 check "after --repeat: halted by the halt, no watchdog stop" "wait_status 'mode halted (halt command)' && [ \"\$(watchdog_stops)\" = '$w0' ]"
+send2 --hold 0.6 --every 0.1 set-velocity 0.05 0 > "$tmp/hold" 2>&1
+check "send --hold 0.6 --every 0.1 renews ten times a second" "[ $? -eq 0 ] && grep -q '^ok: renewed [5-6] times in 0.[6-9] s, then halted' '$tmp/hold'"
 send2 --hold 1 set-point 0 0 > "$tmp/bad" 2>&1
 check "send --hold of a position command is refused" "[ $? -eq 1 ] && grep -q 'hold by themselves' '$tmp/bad'"
 kill -INT "$srv2"; wait "$srv2"
