@@ -5,6 +5,7 @@
 
 #include "config/scenario.h"
 #include "config/schema.h"
+#include "core/commands.h"
 
 namespace diffctl {
 namespace {
@@ -78,6 +79,13 @@ given), and `controller.period × runtime.physics_rate` and
 `supervisor.period × runtime.physics_rate` must be whole numbers (within
 1e-6): the lockstep simulator steps the plant on an integer grid.
 
+**Size.** A config or scenario file is at most 16 MiB: a larger one is
+refused before it is read (`<file>: the scenario file is 46.2 MiB; at most 16
+MiB allowed`). A command's point list is counted before its points are read:
+more than `planner.max_path_points` (`follow_path`) or
+`planner.max_trajectory_points` (`set_trajectory`) points is an error
+`<file>:<line>: commands[i].points: <n> points exceed <key> = <limit>`.
+
 **Keys that do nothing.** The keys of the gain mode not chosen (`kx`, `ky`,
 `kh` under `controller.gains: bandwidth`; `bandwidth`, `damping`,
 `longitudinal_bandwidth`, `schedule_speed_min` under `manual`) are read and
@@ -108,24 +116,21 @@ A scenario file has these top-level keys; any other is an error.
 
 )";
 
-constexpr std::string_view kScenarioOutro = R"(### commands
+constexpr std::string_view kCommandsIntro = R"(### commands
 
 A list of maps `{t: <s>, cmd: <name>, <fields>...}`: the protocol's
-commands ([protocol.md](protocol.md)) sent at simulated time `t`, 0 <= t <= duration [s].
-They are sorted by `t` (stably: commands with the same `t` keep their
-order). Each one is checked like a protocol command (finite, within the
-limits and the field, within the planner's capacities); a rejected one is
-an error `<file>:<line>: commands[i] (<cmd>): <why>`.
+commands ([protocol.md](protocol.md)) sent at simulated time `t`,
+0 <= t <= duration [s], with the same fields (one table,
+`core/commands.h`, serves both). They are sorted by `t` (stably: commands
+with the same `t` keep their order). Each one is checked like a protocol
+command (finite, within the limits and the field, within the planner's
+capacities); a rejected one is an error `<file>:<line>: commands[i] (<cmd>): <why>`.
 
 | cmd | required fields | optional fields |
 |---|---|---|
-| `set_velocity` | `v` [m/s], `angle` [rad] | `w` [rad/s]; `frame`: `world` (default) or `robot` (angle relative to the heading) |
-| `set_angular_velocity` | `w` [rad/s] | |
-| `set_point` | `x`, `y` [m] | `h` [rad]; `tolerance` [m] > 0 (default `supervisor.arrival_tolerance`) |
-| `set_trajectory` | `points`: a list of `[x, y]` or `[x, y, h]` [m, m, rad] | `tolerances`: one per point [m] |
-| `follow_path` | `points`: a list of at least two `[x, y]` [m]; `v` [m/s] | |
-| `halt` | | |
+)";
 
+constexpr std::string_view kEvents = R"(
 ### events
 
 A list of maps `{t: <s>, event: <name>, <fields>...}`, 0 <= t <= duration [s],
@@ -141,6 +146,49 @@ need `plant.model: dynamic`.
 | `push` | `duration` [s], `force`: `[fx, fy]` [N], world frame |
 )";
 
+// One field of the commands table: its name, type and unit, and what a
+// scenario should know of its values.
+std::string FieldText(const CommandField& f) {
+  std::string name = "`";
+  name.append(f.name).append("`");
+  switch (f.type) {
+    case FieldType::kNumber:
+      if (f.name == "tolerance") {
+        return name + " [m], 0 < tolerance <= 1 (default `supervisor.arrival_tolerance`)";
+      }
+      return name + " [" + std::string(f.unit) + "]";
+    case FieldType::kFrame:
+      return name + ": `world` (default) or `robot` (angle relative to the heading)";
+    case FieldType::kBool:
+      return name + ": `false` (default) or `true`, whether the velocity watchdog stops it "
+                    "(scenario files only: a client's velocity commands are always watched)";
+    case FieldType::kPoints:
+      return name + ": a list of at least two `[x, y]` [m]";
+    case FieldType::kPointsH:
+      return name + ": a list of `[x, y]` or `[x, y, h]` [m, m, rad]";
+    case FieldType::kTolerances:
+      return name + ": one per point [m], each 0 < t <= 1";
+    case FieldType::kString:
+      return name + ": a string";
+  }
+  return name;
+}
+
+// The commands and their fields, from the table the loader and the protocol read.
+std::string CommandsTable() {
+  std::string out(kCommandsIntro);
+  for (const CommandFields& c : kCommandFields) {
+    std::string required, optional;
+    for (const CommandField& f : c.fields()) {
+      std::string& list = f.required ? required : optional;
+      if (!list.empty()) list += "; ";
+      list += FieldText(f);
+    }
+    out += "| `" + std::string(c.name) + "` | " + Cell(required) + " | " + Cell(optional) + " |\n";
+  }
+  return out;
+}
+
 }  // namespace
 
 std::string RenderConfigReference() {
@@ -153,7 +201,8 @@ std::string RenderConfigReference() {
   for (std::string_view section : SectionNames(KeyScope::kScenario)) {
     out += SectionTable(section, defaults);
   }
-  out += kScenarioOutro;
+  out += CommandsTable();
+  out += kEvents;
   return out;
 }
 

@@ -16,6 +16,10 @@
 
 namespace diffctl {
 
+/// The largest scenario or config file the loader reads [bytes]: a larger one
+/// is refused before it is read (docs/config.md).
+inline constexpr std::uintmax_t kMaxInputFileBytes = std::uintmax_t{16} << 20;  // 16 MiB
+
 class ConfigError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

@@ -10,6 +10,7 @@
 
 #include "config/reference.h"
 #include "config/schema.h"
+#include "core/commands.h"
 
 namespace diffctl {
 namespace {
@@ -45,6 +46,19 @@ TEST(ConfigDoc, HasARowForEveryKey) {
               testing::HasSubstr("| `command_timeout` | `0.5` | s | 0 <= command_timeout <= "
                                  "1000 | " +
                                  std::string(FindKey("supervisor.command_timeout")->doc) + " |\n"));
+  // The product's reference: no history of how it was built, no internal documents.
+  EXPECT_THAT(doc, testing::Not(testing::HasSubstr("issue")));
+  EXPECT_THAT(doc, testing::Not(testing::HasSubstr("DESIGN.md")));
+  // The commands' table is the one the loader and the protocol read.
+  for (const CommandFields& c : kCommandFields) {
+    EXPECT_THAT(doc, testing::HasSubstr("| `" + std::string(c.name) + "` | ")) << c.name;
+    for (const CommandField& f : c.fields()) {
+      EXPECT_THAT(doc, testing::HasSubstr("`" + std::string(f.name) + "`")) << f.name;
+    }
+  }
+  EXPECT_THAT(doc, testing::HasSubstr("| `set_point` | `x` [m]; `y` [m] | `h` [rad]; `tolerance` [m], "
+                                      "0 < tolerance <= 1"));
+  EXPECT_THAT(doc, testing::HasSubstr("at most 16 MiB"));
   EXPECT_THAT(doc, testing::HasSubstr("### server\n"));
   EXPECT_THAT(doc, testing::HasSubstr("### commands"));
   EXPECT_THAT(doc, testing::HasSubstr("### events"));
