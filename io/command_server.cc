@@ -46,26 +46,45 @@ ListenAddress ParseListenAddress(const std::string& text) {
   return a;
 }
 
-bool IsLoopbackHost(const std::string& host) {
-  if (host == "localhost") return true;
+namespace {
+
+// A literal is its own address; a name is asked of the system's resolver.
+std::vector<std::string> SystemResolve(const std::string& host) {
   boost::system::error_code ec;
   const asio::ip::address address = asio::ip::make_address(host, ec);
-  if (!ec) return address.is_loopback();
+  if (!ec) return {address.to_string()};
   asio::io_context io;
   tcp::resolver resolver(io);
   const auto results = resolver.resolve(host, "", ec);
-  if (ec || results.empty()) return false;
-  for (const auto& r : results) {
-    if (!r.endpoint().address().is_loopback()) return false;
+  std::vector<std::string> out;
+  if (ec) return out;
+  for (const auto& r : results) out.push_back(r.endpoint().address().to_string());
+  return out;
+}
+
+std::string NotLoopbackMessage(const std::string& host) {
+  return "listening on " + host +
+         " (not a loopback address) needs --token or --token-file: anyone who reaches it could "
+         "drive the robot";
+}
+
+}  // namespace
+
+bool IsLoopbackHost(const std::string& host) {
+  if (host == "localhost") return true;
+  const std::vector<std::string> addresses = SystemResolve(host);
+  if (addresses.empty()) return false;
+  for (const std::string& a : addresses) {
+    boost::system::error_code ec;
+    const asio::ip::address address = asio::ip::make_address(a, ec);
+    if (ec || !address.is_loopback()) return false;
   }
   return true;
 }
 
 std::string CheckListenSecurity(const std::string& host, const std::string& token) {
   if (!token.empty() || IsLoopbackHost(host)) return "";
-  return "listening on " + host +
-         " (not a loopback address) needs --token or --token-file: anyone who reaches it could "
-         "drive the robot";
+  return NotLoopbackMessage(host);
 }
 
 // --------------------------------------------------------------- status ----
@@ -150,31 +169,66 @@ CommandServer::Impl::Impl(const ServerOptions& o, const Params& p, NodePort* np)
   }
 }
 
-// Auth failures: at most auth_failures_per_minute, then new connections are refused.
-bool CommandServer::Impl::AuthLockedOut(SteadyClock::time_point now) {
-  while (!auth_failure_times.empty() && now - auth_failure_times.front() > std::chrono::minutes(1)) {
-    auth_failure_times.pop_front();
+namespace {
+constexpr std::size_t kMaxAuthAddresses = 1024;  // addresses whose failures are remembered
+constexpr auto kAuthWindow = std::chrono::minutes(1);
+}  // namespace
+
+// Auth failures: at most auth_failures_per_minute from one address, then new
+// connections from it are refused for the rest of the minute.
+bool CommandServer::Impl::AuthLockedOut(const std::string& address, SteadyClock::time_point now) {
+  const auto it = auth_failures_by_address.find(address);
+  if (it == auth_failures_by_address.end()) return false;
+  std::deque<SteadyClock::time_point>& times = it->second;
+  while (!times.empty() && now - times.front() > kAuthWindow) times.pop_front();
+  if (times.empty()) {
+    auth_failures_by_address.erase(it);
+    return false;
   }
-  return static_cast<int>(auth_failure_times.size()) >= options.auth_failures_per_minute;
+  return static_cast<int>(times.size()) >= options.auth_failures_per_minute;
 }
 
-void CommandServer::Impl::OnAuthFailure(const std::string& peer) {
+void CommandServer::Impl::OnAuthFailure(const ClientState& client) {
   const auto now = SteadyClock::now();
-  auth_failure_times.push_back(now);
+  auto& by_address = auth_failures_by_address;
+  if (by_address.size() >= kMaxAuthAddresses && !by_address.contains(client.address)) {
+    // Bounded memory under failures from many addresses: forget the expired, then the stalest.
+    std::erase_if(by_address, [&](const auto& e) { return now - e.second.back() > kAuthWindow; });
+    if (by_address.size() >= kMaxAuthAddresses) {
+      by_address.erase(std::min_element(by_address.begin(), by_address.end(), [](const auto& a, const auto& b) {
+        return a.second.back() < b.second.back();
+      }));
+    }
+  }
+  by_address[client.address].push_back(now);
   counters.auth_failures.fetch_add(1, std::memory_order_relaxed);
   ++auth_failures_unlogged;
   if (now - last_auth_log >= std::chrono::seconds(1)) {  // at most one line a second
-    Log(fmt::format("authentication failed from {} ({} since the last report; {} in the last "
-                    "minute{})",
-                    peer, auth_failures_unlogged, auth_failure_times.size(),
-                    AuthLockedOut(now) ? ": refusing new connections for the rest of it" : ""));
+    const bool locked = AuthLockedOut(client.address, now);
+    const auto it = by_address.find(client.address);
+    Log(fmt::format("authentication failed from {} ({} since the last report; {} from {} in the "
+                    "last minute{})",
+                    client.peer, auth_failures_unlogged, it == by_address.end() ? 0 : it->second.size(),
+                    client.address,
+                    locked ? ": refusing its new connections for the rest of it" : ""));
     auth_failures_unlogged = 0;
     last_auth_log = now;
   }
 }
 
-bool CommandServer::Impl::Refusing(std::size_t open_now) {
+std::string CommandServer::Impl::LockOutMessage() const {
+  return fmt::format("too many failed authentications from this address ({} in a minute): try "
+                     "again later",
+                     options.auth_failures_per_minute);
+}
+
+bool CommandServer::Impl::Refusing(std::size_t open_now) const {
   return static_cast<int>(open_now) > options.limits.max_connections;
+}
+
+std::string CommandServer::Impl::TooManyMessage() const {
+  return fmt::format("too many connections: at most {} (server.max_connections)",
+                     options.limits.max_connections);
 }
 
 bool CommandServer::Impl::TakeRateToken(ClientState& client) {
@@ -192,18 +246,19 @@ HandleResult CommandServer::Impl::Handle(ClientState& client, std::string_view l
                                          std::int64_t arrival_ns) {
   ServerCounters& c = counters;
   c.requests.fetch_add(1, std::memory_order_relaxed);
-  ParseResult p = ParseRequest(line, params);
+  // The token first: a flood costs a bucket update a line, not a parse (so the reply has no id).
   if (!TakeRateToken(client)) {
     c.rate_limited.fetch_add(1, std::memory_order_relaxed);
     return {EncodeError(fmt::format("rate limit: at most {:g} requests a second (bursts of {:g}) "
                                     "on a connection (server.rate_limit, server.rate_burst)",
                                     options.limits.rate_limit_hz, options.limits.rate_burst),
-                        p.id_json)};
+                        "")};
   }
+  ParseResult p = ParseRequest(line, params);
   if (!client.authed) {
     if (!p.ok || p.request.kind != RequestKind::kAuth) {
       c.rejected.fetch_add(1, std::memory_order_relaxed);
-      OnAuthFailure(client.peer);
+      OnAuthFailure(client);
       return {EncodeError("authentication required: the first line must be {\"cmd\": \"auth\", "
                           "\"token\": \"...\"}",
                           ""),
@@ -211,7 +266,7 @@ HandleResult CommandServer::Impl::Handle(ClientState& client, std::string_view l
     }
     if (!TokenEquals(p.request.token, options.token)) {
       c.rejected.fetch_add(1, std::memory_order_relaxed);
-      OnAuthFailure(client.peer);
+      OnAuthFailure(client);
       return {EncodeError("authentication failed: wrong token", p.id_json), true};
     }
     client.authed = true;
@@ -265,9 +320,12 @@ class TcpSession : public std::enable_shared_from_this<TcpSession> {
       : server_(server), socket_(std::move(socket)), timer_(server->io), client_(server->options) {
     boost::system::error_code ec;
     const auto ep = socket_.remote_endpoint(ec);
-    client_.peer = ec ? "?" : fmt::format("{}:{}", ep.address().to_string(), ep.port());
+    client_.address = ec ? "?" : ep.address().to_string();
+    client_.peer = ec ? "?" : fmt::format("{}:{}", client_.address, ep.port());
     last_byte_ = SteadyClock::now();
   }
+
+  const std::string& address() const { return client_.address; }
 
   void Start() {
     Read();
@@ -403,14 +461,12 @@ void CommandServer::Impl::AcceptTcp() {
       counters.open.fetch_add(1, std::memory_order_relaxed);
       auto c = std::make_shared<TcpSession>(this, std::move(socket));
       tcp_sessions.insert(c);
-      if (Refusing(tcp_sessions.size() + web_sessions.size())) {
+      if (Refusing(OpenSessions())) {
         counters.refused.fetch_add(1, std::memory_order_relaxed);
-        c->Refuse(fmt::format("too many connections: at most {} (server.max_connections)",
-                              options.limits.max_connections));
-      } else if (!options.token.empty() && AuthLockedOut(SteadyClock::now())) {
+        c->Refuse(TooManyMessage());
+      } else if (!options.token.empty() && AuthLockedOut(c->address(), SteadyClock::now())) {
         counters.refused.fetch_add(1, std::memory_order_relaxed);
-        c->Refuse(fmt::format("too many failed authentications ({} in a minute): try again later",
-                              options.auth_failures_per_minute));
+        c->Refuse(LockOutMessage());
       }
       c->Start();
     }
@@ -422,17 +478,31 @@ void CommandServer::Impl::AcceptTcp() {
 
 namespace {
 
-// Binds `acceptor` to host:port; throws naming the address.
-void Listen(asio::io_context& io, tcp::acceptor& acceptor, const ListenAddress& a) {
+// The address to bind for `a`, resolved once: a name that resolves to loopback
+// when checked and elsewhere when bound would otherwise slip past the check.
+// Throws naming the address (unknown, or off loopback without a token).
+asio::ip::address ResolveChecked(const ServerOptions& o, const ListenAddress& a, const char* flag) {
+  const std::string where = fmt::format("{}:{}", a.host, a.port);
+  const std::vector<std::string> names = o.resolve ? o.resolve(a.host) : SystemResolve(a.host);
+  std::vector<asio::ip::address> addresses;
+  for (const std::string& n : names) {
+    boost::system::error_code ec;
+    const asio::ip::address address = asio::ip::make_address(n, ec);
+    if (!ec) addresses.push_back(address);
+  }
+  if (addresses.empty()) throw std::runtime_error("cannot listen on " + where + ": unknown host");
+  if (o.token.empty()) {
+    for (const asio::ip::address& address : addresses) {
+      if (!address.is_loopback()) throw std::runtime_error(NotLoopbackMessage(a.host) + flag);
+    }
+  }
+  return addresses.front();
+}
+
+// Binds `acceptor` to address:port; throws naming the address.
+void Listen(tcp::acceptor& acceptor, const ListenAddress& a, const asio::ip::address& address) {
   const std::string where = fmt::format("{}:{}", a.host, a.port);
   boost::system::error_code ec;
-  asio::ip::address address = asio::ip::make_address(a.host, ec);
-  if (ec) {
-    tcp::resolver resolver(io);
-    const auto results = resolver.resolve(a.host, "", ec);
-    if (ec || results.empty()) throw std::runtime_error("cannot listen on " + where + ": unknown host");
-    address = results.begin()->endpoint().address();
-  }
   const tcp::endpoint endpoint(address, static_cast<unsigned short>(a.port));
   acceptor.open(endpoint.protocol(), ec);
   if (!ec) acceptor.set_option(tcp::acceptor::reuse_address(true), ec);
@@ -451,24 +521,17 @@ CommandServer::~CommandServer() { Stop(); }
 void CommandServer::Start() {
   Impl& s = *impl_;
   if (s.running) return;
+  // Both addresses are checked before either is bound.
+  asio::ip::address tcp_address, http_address;
+  if (s.options.tcp) tcp_address = ResolveChecked(s.options, s.options.listen, "");
+  if (s.options.http) http_address = ResolveChecked(s.options, s.options.http_listen, " (--http)");
   if (s.options.tcp) {
-    if (const std::string why = CheckListenSecurity(s.options.listen.host, s.options.token); !why.empty()) {
-      throw std::runtime_error(why);
-    }
-  }
-  if (s.options.http) {
-    if (const std::string why = CheckListenSecurity(s.options.http_listen.host, s.options.token);
-        !why.empty()) {
-      throw std::runtime_error(why + " (--http)");
-    }
-  }
-  if (s.options.tcp) {
-    Listen(s.io, s.acceptor, s.options.listen);
+    Listen(s.acceptor, s.options.listen, tcp_address);
     s.bound_port = s.acceptor.local_endpoint().port();
     s.AcceptTcp();
   }
   if (s.options.http) {
-    Listen(s.io, s.http_acceptor, s.options.http_listen);
+    Listen(s.http_acceptor, s.options.http_listen, http_address);
     s.bound_http_port = s.http_acceptor.local_endpoint().port();
     s.AcceptHttp();
     s.StartTelemetry();
@@ -502,6 +565,7 @@ void CommandServer::SetPort(NodePort* port) {
     s.submitted.clear();  // a new node counts its commands from 0
     s.next_seq = 0;
     s.scene_command_id = s.scene_points_version = ~0ull;
+    s.ClearHistory();  // another run
   };
   if (!s.running) {
     set();

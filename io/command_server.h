@@ -12,14 +12,18 @@
 // longer one is answered with an error and discarded as it arrives, never
 // buffered whole), a token-bucket rate limit, an idle timeout and a
 // line timeout (a line started and not ended: a client sending one byte a
-// second is cut off), and a cap on replies the client does not read. At most
-// server.max_connections at once.
+// second is cut off), and a cap on replies the client does not read. The
+// rate limit takes its token before a line is parsed. At most
+// server.max_connections at once, TCP, HTTP and WebSocket together.
 //
-// Security: listening on an address that is not loopback needs a token; with
-// a token every connection's first line must be {"cmd": "auth", "token": ...}
+// Security: listening on an address that is not loopback needs a token (the
+// host is resolved once: the address checked is the address bound); with a
+// token every connection's first line must be {"cmd": "auth", "token": ...}
 // (compared in constant time); failures are logged, at most one line a
-// second, and after 10 in a minute new connections are refused until the
-// minute is over.
+// second, and after 10 in a minute from one address, new connections from
+// that address (TCP or WebSocket) are refused until the minute is over.
+// Without a token the page and /ws answer only to a loopback Host with the
+// bound port (a rebound DNS name is refused: docs/telemetry.md).
 #pragma once
 
 #include <atomic>
@@ -27,6 +31,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/params.h"
 #include "runtime/node_port.h"
@@ -69,6 +74,10 @@ struct ServerOptions {
   std::size_t max_pending_reply_bytes = 1 << 20;  // unread replies; beyond, the connection is closed
   /// Log lines (auth failures, refused connections); default: stderr.
   std::function<void(const std::string&)> log;
+  /// Resolves a listen host to its addresses (literals: "127.0.0.1", "::1");
+  /// empty when unknown. Default: the system's resolver. Start() calls it
+  /// once per listen address, checks what it returned and binds the first.
+  std::function<std::vector<std::string>(const std::string& host)> resolve;
 };
 
 /// Counters, live (relaxed atomics).

@@ -2,9 +2,11 @@
 // /ws that streams telemetry frames and takes protocol requests. Part of
 // CommandServer (io/command_server.h), on its thread.
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <optional>
 
 #include <boost/beast/core.hpp>
@@ -27,6 +29,8 @@ constexpr std::size_t kMaxWsMessage = 64 * 1024;  // above: the connection fails
 constexpr int kTimingEvery = 30;                  // frames between two with timing
 constexpr std::size_t kMaxScenePath = 2000;       // path points sent for display
 constexpr int kSendBuffer = 64 * 1024;            // SO_SNDBUF of a WebSocket [bytes]
+constexpr auto kRequestTimeout = std::chrono::seconds(30);  // an HTTP request's read
+constexpr auto kRefusedTimeout = std::chrono::seconds(2);   // a refused connection's request
 
 std::string Dump(const nlohmann::ordered_json& j) {
   return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
@@ -47,6 +51,62 @@ std::string_view MimeType(std::string_view path) {
   return "application/octet-stream";
 }
 
+std::string Lower(std::string_view text) {
+  std::string out(text);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+// A header's value quoted in a message: clipped, printable ASCII only.
+std::string Quoted(std::string_view text) {
+  std::string out;
+  for (char c : text.substr(0, 80)) out += (c >= 0x20 && c < 0x7f) ? c : '?';
+  if (text.size() > 80) out += "...";
+  return out;
+}
+
+// Whether a request's Host names this server by a loopback address (a
+// literal, 127.0.0.0/8 or [::1]) or `localhost`, with the bound port. A DNS
+// name is never accepted without a token: a site can point its own name at
+// 127.0.0.1 (DNS rebinding) and its page would then be "same origin".
+bool IsLoopbackHostHeader(std::string_view host_header, int bound_port) {
+  const std::string host = Lower(host_header);
+  std::string name, port;
+  bool has_port = false;
+  if (!host.empty() && host.front() == '[') {
+    const std::size_t close = host.find(']');
+    if (close == std::string::npos) return false;
+    name = host.substr(1, close - 1);
+    const std::string rest = host.substr(close + 1);
+    if (!rest.empty()) {
+      if (rest.front() != ':') return false;
+      has_port = true;
+      port = rest.substr(1);
+    }
+    boost::system::error_code ec;
+    const auto address = asio::ip::make_address_v6(name, ec);
+    if (ec || !address.is_loopback()) return false;
+  } else {
+    const std::size_t colon = host.find(':');
+    name = host.substr(0, colon);
+    if (colon != std::string::npos) {
+      has_port = true;
+      port = host.substr(colon + 1);
+    }
+    if (name != "localhost") {
+      boost::system::error_code ec;
+      const auto address = asio::ip::make_address_v4(name, ec);
+      if (ec || !address.is_loopback()) return false;
+    }
+  }
+  if (!has_port) return bound_port == 80;
+  if (port.empty() || port.size() > 5 ||
+      !std::all_of(port.begin(), port.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+    return false;
+  }
+  return std::stoi(port) == bound_port;
+}
+
 constexpr const char* kNotBuiltPage =
     "<!doctype html><meta charset=utf-8><title>diffctl</title>"
     "<body style='font-family:sans-serif;background:#111;color:#ddd;padding:2em'>"
@@ -61,12 +121,14 @@ constexpr const char* kNotBuiltPage =
 class WebSession : public std::enable_shared_from_this<WebSession> {
  public:
   using Impl = CommandServer::Impl;
-  WebSession(Impl* server, tcp::socket&& socket, std::string peer)
+  WebSession(Impl* server, tcp::socket&& socket, std::string peer, std::string address)
       : server_(server), ws_(std::move(socket)), client_(server->options) {
     client_.peer = std::move(peer);
+    client_.address = std::move(address);
   }
 
-  void Start(http::request<http::string_body> request) {
+  /// Accepts the WebSocket; with `refuse`, says why (an error reply) and closes.
+  void Start(http::request<http::string_body> request, std::string refuse = "") {
     ws_.read_message_max(kMaxWsMessage);
     // A small kernel send buffer: a client that stalls is dropped frames after
     // about 2 s of them at 30 Hz, instead of getting seconds of stale ones later.
@@ -81,15 +143,20 @@ class WebSession : public std::enable_shared_from_this<WebSession> {
     ws_.set_option(websocket::stream_base::decorator(
         [](websocket::response_type& res) { res.set(http::field::server, "diffctl"); }));
     auto self = shared_from_this();
-    ws_.async_accept(request, [this, self](beast::error_code ec) {
+    ws_.async_accept(request, [this, self, refuse = std::move(refuse)](beast::error_code ec) {
       if (ec) {
         Close();
         return;
       }
       open_ = true;
       server_->counters.ws_open.fetch_add(1, std::memory_order_relaxed);
+      if (!refuse.empty()) {
+        closing_ = true;  // closed (1008) once the reply is written
+        Queue(Strip(EncodeError(refuse, "")), false);
+        return;
+      }
       Queue(server_->HelloMessage(), false);
-      if (client_.authed && !server_->scene.empty()) Queue(server_->scene, false);
+      if (client_.authed) SendHistoryAndScene();
       Read();
     });
   }
@@ -152,7 +219,7 @@ class WebSession : public std::enable_shared_from_this<WebSession> {
         const bool was_authed = client_.authed;
         HandleResult r = server_->Handle(client_, text, arrival);
         Queue(Strip(r.reply), false);
-        if (!was_authed && client_.authed && !server_->scene.empty()) Queue(server_->scene, false);
+        if (!was_authed && client_.authed) SendHistoryAndScene();
         if (r.close) {
           closing_ = true;
           return;
@@ -160,6 +227,12 @@ class WebSession : public std::enable_shared_from_this<WebSession> {
       }
       Read();
     });
+  }
+
+  // What a late viewer missed: the trails so far, then what is running.
+  void SendHistoryAndScene() {
+    Queue(server_->HistoryMessage(), false);
+    if (!server_->scene.empty()) Queue(server_->scene, false);
   }
 
   static std::string Strip(std::string line) {
@@ -225,17 +298,21 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   HttpSession(Impl* server, tcp::socket&& socket) : server_(server), stream_(std::move(socket)) {
     beast::error_code ec;
     const auto ep = stream_.socket().remote_endpoint(ec);
-    peer_ = ec ? "?" : fmt::format("{}:{}", ep.address().to_string(), ep.port());
+    address_ = ec ? "?" : ep.address().to_string();
+    peer_ = ec ? "?" : fmt::format("{}:{}", address_, ep.port());
   }
 
   void Start() { Read(); }
+  /// Answers the connection's first request with 503 and `why`, then closes.
+  void Refuse(std::string why) { refuse_ = std::move(why); }
+  void Close() { Done(); }
 
  private:
   void Read() {
     parser_.emplace();
     parser_->header_limit(8192);
     parser_->body_limit(8192);
-    stream_.expires_after(std::chrono::seconds(30));
+    stream_.expires_after(refuse_.empty() ? kRequestTimeout : kRefusedTimeout);
     auto self = shared_from_this();
     http::async_read(stream_, buffer_, *parser_, [this, self](beast::error_code ec, std::size_t) {
       if (ec) {
@@ -248,20 +325,43 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   void OnRequest(http::request<http::string_body> req) {
     server_->counters.http_requests.fetch_add(1, std::memory_order_relaxed);
+    if (!refuse_.empty()) {
+      auto res = Text(req, http::status::service_unavailable, refuse_ + "\n");
+      res.keep_alive(false);
+      return Reply(std::move(res));
+    }
+    const std::string host(req[http::field::host]);
+    const int port = server_->bound_http_port;
+    if (server_->options.token.empty() && !IsLoopbackHostHeader(host, port)) {
+      // Every request, the page's files too: a rebound name gets nothing from this server.
+      return Reply(Text(req, http::status::forbidden,
+                        fmt::format("Host '{}' refused: without a token this server answers only to "
+                                    "http://127.0.0.1:{}/, http://localhost:{}/ or "
+                                    "http://[::1]:{}/ (another name may be a site's own name "
+                                    "pointed at this machine); open one of those, or give the "
+                                    "server a token (--token-file)\n",
+                                    Quoted(host), port, port, port)));
+    }
     if (websocket::is_upgrade(req)) {
       if (req.target() != "/ws") return Reply(Text(req, http::status::not_found, "no WebSocket here: use /ws\n"));
       // Only pages of this server (or non-browser clients, without Origin) may
       // open the WebSocket: another site open in the same browser may not.
       const auto origin = req[http::field::origin];
-      if (!origin.empty() && origin != "http://" + std::string(req[http::field::host])) {
+      if (!origin.empty() && Lower(std::string_view(origin.data(), origin.size())) != "http://" + Lower(host)) {
         return Reply(Text(req, http::status::forbidden,
                           "WebSocket from another origin refused: open the page from this server\n"));
       }
+      std::string refuse;
+      if (!server_->options.token.empty() && server_->AuthLockedOut(address_, SteadyClock::now())) {
+        server_->counters.refused.fetch_add(1, std::memory_order_relaxed);
+        refuse = server_->LockOutMessage();
+      }
       stream_.expires_never();
-      auto session = std::make_shared<WebSession>(server_, stream_.release_socket(), peer_);
+      auto session = std::make_shared<WebSession>(server_, stream_.release_socket(), peer_, address_);
       server_->web_sessions.insert(session);  // the connection is the WebSession's now
       handed_over_ = true;
-      session->Start(std::move(req));
+      server_->http_sessions.erase(shared_from_this());
+      session->Start(std::move(req), std::move(refuse));
       return;
     }
     if (req.method() != http::verb::get && req.method() != http::verb::head) {
@@ -335,13 +435,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     server_->counters.open.fetch_sub(1, std::memory_order_relaxed);
     beast::error_code ec;
     stream_.socket().close(ec);
+    server_->http_sessions.erase(shared_from_this());
   }
 
   Impl* server_;
   beast::tcp_stream stream_;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
-  std::string peer_;
+  std::string peer_, address_;
+  std::string refuse_;  // not empty: over server.max_connections
   bool handed_over_ = false, done_ = false;
 };
 
@@ -351,21 +453,22 @@ void CommandServer::Impl::AcceptHttp() {
     if (!ec) {
       counters.connections.fetch_add(1, std::memory_order_relaxed);
       counters.open.fetch_add(1, std::memory_order_relaxed);
-      if (Refusing(tcp_sessions.size() + web_sessions.size() + 1)) {
+      auto session = std::make_shared<HttpSession>(this, std::move(socket));
+      http_sessions.insert(session);
+      if (Refusing(OpenSessions())) {
         counters.refused.fetch_add(1, std::memory_order_relaxed);
-        counters.open.fetch_sub(1, std::memory_order_relaxed);
-        beast::error_code e;
-        socket.close(e);
-      } else {
-        std::make_shared<HttpSession>(this, std::move(socket))->Start();
+        session->Refuse(TooManyMessage());
       }
+      session->Start();
     }
     AcceptHttp();
   });
 }
 
 void CommandServer::Impl::CloseWebSessions() {
-  const auto open = web_sessions;  // Close erases
+  const auto http_open = http_sessions;  // Close erases
+  for (const auto& s : http_open) s->Close();
+  const auto open = web_sessions;
   for (const auto& s : open) s->Close();
 }
 
@@ -460,7 +563,7 @@ void CommandServer::Impl::StartTelemetry() {
 // Frames are built here, on the server's thread, from the snapshot the
 // control task publishes every cycle (never on the control task).
 void CommandServer::Impl::TelemetryTick() {
-  if (port == nullptr || web_sessions.empty()) return;
+  if (port == nullptr) return;
   const LiveStatus& s = port->ReadStatus();
   if (s.cycles == 0) return;  // nothing to show before the first control cycle
   const SteadyClock::time_point now = SteadyClock::now();
@@ -472,6 +575,8 @@ void CommandServer::Impl::TelemetryTick() {
   last_frame_cycles = s.cycles;
   last_frame_t = s.t_s;
   last_frame_sent = now;
+  // Recorded and the scene kept up to date with nobody watching: a page that opens later gets them.
+  RecordHistory(s);
   const bool command_changed = s.command_id != scene_command_id;
   if (command_changed || (s.virtual_points_version != scene_points_version &&
                           now - last_scene_sent >= std::chrono::milliseconds(200))) {
@@ -481,6 +586,7 @@ void CommandServer::Impl::TelemetryTick() {
     last_scene_sent = now;
     for (const auto& w : web_sessions) w->SendScene(scene);
   }
+  if (web_sessions.empty()) return;
   nlohmann::ordered_json j;
   j["t"] = s.t_s;
   if (s.published_ns > 0) j["published_ns"] = s.published_ns;
@@ -513,6 +619,65 @@ void CommandServer::Impl::TelemetryTick() {
   std::string body = Dump(j);
   body.erase(0, 1);  // "{" : SendFrame puts type, seq and dropped first
   for (const auto& w : web_sessions) w->SendFrame(body);
+}
+
+// -------------------------------------------------------------- history ----
+
+void TrailRing::Push(double x, double y) {
+  if (!std::isfinite(x) || !std::isfinite(y) || xy_.empty()) return;
+  const std::size_t cap = capacity();
+  if (size_ > 0) {
+    const std::size_t last = (head_ + cap - 1) % cap;
+    if (std::abs(x - xy_[2 * last]) < kMinStep && std::abs(y - xy_[2 * last + 1]) < kMinStep) return;
+  }
+  xy_[2 * head_] = x;
+  xy_[2 * head_ + 1] = y;
+  head_ = (head_ + 1) % cap;
+  size_ = std::min(size_ + 1, cap);
+}
+
+void CommandServer::Impl::RecordHistory(const LiveStatus& s) {
+  if (history_any && s.t_s < history_t_last - 1e-9) ClearHistory();  // a replay went back (seek, loop)
+  if (!history_any) history_t_first = s.t_s;
+  history_any = true;
+  history_t_last = s.t_s;
+  history_estimate.Push(s.estimate.x, s.estimate.y);
+  if (s.has_truth) history_truth.Push(s.truth.x, s.truth.y);
+  history_ref.Push(s.ref.x, s.ref.y);
+}
+
+void CommandServer::Impl::ClearHistory() {
+  history_estimate.Clear();
+  history_truth.Clear();
+  history_ref.Clear();
+  history_any = false;
+  history_t_first = history_t_last = 0.0;
+}
+
+// Written by hand: up to 30 000 points, at 0.1 mm (the trails' dots are 2 mm apart).
+std::string CommandServer::Impl::HistoryMessage() const {
+  std::string out;
+  out.reserve(64 + 18 * (history_estimate.size() + history_truth.size() + history_ref.size()));
+  auto it = std::back_inserter(out);
+  if (history_any) {
+    fmt::format_to(it, R"({{"type":"history","t_first":{},"t_last":{})", history_t_first, history_t_last);
+  } else {
+    out += R"({"type":"history","t_first":null,"t_last":null)";
+  }
+  auto trail = [&](const char* name, const TrailRing& ring) {
+    fmt::format_to(it, R"(,"{}":[)", name);
+    bool first = true;
+    ring.ForEach([&](double x, double y) {
+      fmt::format_to(it, "{}[{:.4f},{:.4f}]", first ? "" : ",", x, y);
+      first = false;
+    });
+    out += ']';
+  };
+  trail("trail", history_estimate);
+  trail("truth", history_truth);
+  trail("ref", history_ref);
+  out += '}';
+  return out;
 }
 
 }  // namespace diffctl

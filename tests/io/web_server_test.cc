@@ -1,55 +1,51 @@
 // The page's server on loopback (ephemeral port) against the real-time node:
-// static files, the WebSocket's hello / scene / frames, commands with the
-// protocol's codec and limits, a slow client that never reads (dropped
-// frames, nobody waits), oversized, binary and malformed messages, and the
-// origin check. Reads have socket timeouts, so a broken server fails a test
-// instead of hanging it.
+// static files, the WebSocket's hello / history / scene / frames, commands
+// with the protocol's codec and limits, a slow client that never reads
+// (dropped frames, nobody waits), oversized, binary and malformed messages,
+// the Host and Origin checks (DNS rebinding), the connection limit and the
+// auth lock-out across HTTP, WebSocket and TCP. Reads have socket timeouts,
+// so a broken server fails a test instead of hanging it; waits are on
+// conditions with deadlines.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <sys/socket.h>
-#include <sys/time.h>
-
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <string>
 #include <thread>
 #include <utility>
 
-#include <boost/beast/core.hpp>
-#include <boost/beast/http.hpp>
-#include <boost/beast/websocket.hpp>
 #include <nlohmann/json.hpp>
 
 #include "config/scenario.h"
+#include "io/command_client.h"
 #include "io/command_server.h"
 #include "runtime/realtime_node.h"
 #include "tests/io/served_node.h"
+#include "tests/io/web_client.h"
 
 namespace diffctl {
 namespace {
 
-namespace asio = boost::asio;
-namespace beast = boost::beast;
-namespace http = beast::http;
-namespace websocket = beast::websocket;
-using tcp = asio::ip::tcp;
+namespace http = boost::beast::http;
 using ::testing::HasSubstr;
+using test::HttpRequest;
+using test::Ws;
+using test::WsHandshakeStatus;
 const std::string kRoot = DIFFCTL_SOURCE_DIR;
 
-void SetReadTimeout(tcp::socket& s, double seconds) {
-  timeval tv{};
-  tv.tv_sec = static_cast<int>(seconds);
-  tv.tv_usec = static_cast<int>((seconds - tv.tv_sec) * 1e6);
-  setsockopt(s.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-}
-
-// The node with the page's server (no TCP commands) on 127.0.0.1:0.
+// The node with the page's server (and, when `tweak` turns it on, TCP
+// commands) on 127.0.0.1:0.
 class Page {
  public:
-  explicit Page(double telemetry_rate = 30.0, const std::string& extra_yaml = "") {
+  explicit Page(double telemetry_rate = 30.0, const std::string& extra_yaml = "",
+                const std::function<void(ServerOptions&)>& tweak = {}) {
     root_ = std::filesystem::temp_directory_path() / ("diffctl_web_" + std::to_string(::getpid()));
     std::filesystem::create_directories(root_);
     std::ofstream(root_ / "index.html") << "<!doctype html><title>diffctl test page</title>";
@@ -57,10 +53,12 @@ class Page {
     ServerOptions o;
     o.tcp = false;
     o.http = true;
+    o.listen = {"127.0.0.1", 0};
     o.http_listen = {"127.0.0.1", 0};
     o.web_root = root_.string();
     o.telemetry_rate_hz = telemetry_rate;
     o.log = [](const std::string&) {};
+    if (tweak) tweak(o);
     node_ = std::make_unique<test::ServedNode>(
         LoadScenarioText("config: profiles/rac.yaml\n" + extra_yaml, "web.yaml", kRoot), o);
   }
@@ -70,6 +68,8 @@ class Page {
   }
   const NodeSummary& Stop() { return node_->Stop(); }
   int port() const { return node_->server().http_port(); }
+  int tcp_port() const { return node_->server().port(); }
+  std::string host() const { return "127.0.0.1:" + std::to_string(port()); }
   const ServerCounters& counters() const { return node_->server().counters(); }
 
  private:
@@ -77,58 +77,9 @@ class Page {
   std::unique_ptr<test::ServedNode> node_;
 };
 
-// A blocking WebSocket client with a read timeout.
-class Ws {
- public:
-  explicit Ws(int port, const std::string& origin = "", int receive_buffer = 0) : ws_(io_) {
-    tcp::socket& s = ws_.next_layer();
-    s.open(tcp::v4());
-    if (receive_buffer > 0) s.set_option(asio::socket_base::receive_buffer_size(receive_buffer));
-    s.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)));
-    SetReadTimeout(ws_.next_layer(), 5.0);
-    const std::string host = "127.0.0.1:" + std::to_string(port);
-    ws_.set_option(websocket::stream_base::decorator([origin](websocket::request_type& req) {
-      if (!origin.empty()) req.set(http::field::origin, origin);
-    }));
-    ws_.handshake(host, "/ws");
-  }
-  nlohmann::json Read() {
-    beast::flat_buffer b;
-    ws_.read(b);
-    return nlohmann::json::parse(beast::buffers_to_string(b.data()));
-  }
-  /// The next message that is not a frame or scene (a reply).
-  nlohmann::json Reply() {
-    for (;;) {
-      nlohmann::json m = Read();
-      if (!m.contains("type")) return m;
-    }
-  }
-  void Send(const std::string& text, bool binary = false) {
-    ws_.binary(binary);
-    ws_.write(asio::buffer(text));
-  }
-
- private:
-  asio::io_context io_;
-  websocket::stream<tcp::socket> ws_;
-};
-
-http::response<http::string_body> Get(int port, const std::string& target,
-                                      http::verb verb = http::verb::get) {
-  asio::io_context io;
-  tcp::socket s(io);
-  tcp::resolver resolver(io);
-  asio::connect(s, resolver.resolve("127.0.0.1", std::to_string(port)));
-  SetReadTimeout(s, 5.0);
-  http::request<http::empty_body> req{verb, target, 11};
-  req.set(http::field::host, "127.0.0.1");
-  http::write(s, req);
-  beast::flat_buffer b;
-  http::response_parser<http::string_body> parser;
-  if (verb == http::verb::head) parser.skip(true);
-  http::read(s, b, parser);
-  return parser.release();
+// A GET as the page's own browser sends it (Host 127.0.0.1:PORT).
+http::response<http::string_body> Get(int port, const std::string& target, http::verb verb = http::verb::get) {
+  return HttpRequest(port, target, {{"Host", "127.0.0.1:" + std::to_string(port)}}, verb);
 }
 
 TEST(WebServerTest, ServesThePageAndRefusesBadPaths) {
@@ -236,7 +187,7 @@ TEST(WebServerTest, ASlowClientIsDroppedFramesAndDelaysNoOne) {
   // slow client's buffers fill in time.
   Page page(/*telemetry_rate=*/1000.0, "controller: {period: 0.002}\nsupervisor: {period: 0.1}\n");
   // A client with a tiny receive window that opens the WebSocket and never reads.
-  Ws slow(page.port(), "", 2048);
+  Ws slow(page.port(), {.receive_buffer = 2048});
   Ws fast(page.port());
   // The fast one still gets its frames for 3 s.
   const auto t0 = std::chrono::steady_clock::now();
@@ -256,9 +207,168 @@ TEST(WebServerTest, ASlowClientIsDroppedFramesAndDelaysNoOne) {
 
 TEST(WebServerTest, WebSocketFromAnotherOriginIsRefused) {
   Page page;
-  EXPECT_THROW(Ws(page.port(), "http://evil.example"), boost::system::system_error);
-  Ws same(page.port(), "http://127.0.0.1:" + std::to_string(page.port()));
+  EXPECT_THROW(Ws(page.port(), {.origin = "http://evil.example"}), boost::system::system_error);
+  EXPECT_EQ(WsHandshakeStatus(page.port(), page.host(), "http://evil.example"), 403);
+  // A loopback Host does not make a foreign Origin acceptable.
+  EXPECT_EQ(WsHandshakeStatus(page.port(), page.host(), "http://localhost:" + std::to_string(page.port())), 403);
+  Ws same(page.port(), {.origin = "http://" + page.host()});
   EXPECT_EQ(same.Read()["type"], "hello");
+}
+
+// DNS rebinding: evil.example's page, its name since pointed at 127.0.0.1,
+// sends Host evil.example:PORT and a matching Origin. Without a token only a
+// loopback Host with the bound port is served, for /ws and the files alike.
+TEST(WebServerTest, RefusesARebindingHostAndOriginWithoutAToken) {
+  Page page;
+  const int port = page.port();
+  const std::string p = std::to_string(port);
+  const std::string evil = "evil.example:" + p;
+  EXPECT_EQ(WsHandshakeStatus(port, evil, "http://" + evil), 403);
+  EXPECT_EQ(WsHandshakeStatus(port, evil, ""), 403);
+  const auto refused = HttpRequest(port, "/", {{"Host", evil}});
+  EXPECT_EQ(refused.result(), http::status::forbidden);
+  EXPECT_THAT(refused.body(), HasSubstr("Host 'evil.example:" + p + "' refused"));
+  EXPECT_THAT(refused.body(), HasSubstr("http://127.0.0.1:" + p + "/"));
+  EXPECT_EQ(HttpRequest(port, "/app.js", {{"Host", evil}}).result(), http::status::forbidden);
+  for (const std::string& host : {"127.0.0.1:" + std::to_string(port + 1), std::string("127.0.0.1"),
+                                  "localhost.evil.example:" + p, "127.0.0.1.evil.example:" + p,
+                                  "127.0.0.1:" + p + "x", "[::1]" + p, std::string("")}) {
+    EXPECT_EQ(HttpRequest(port, "/", {{"Host", host}}).result(), http::status::forbidden) << host;
+  }
+  EXPECT_EQ(HttpRequest(port, "/", {}).result(), http::status::forbidden);  // no Host at all
+  EXPECT_EQ(page.counters().ws_open.load(), 0);
+  // The page's own requests still work: a loopback literal or localhost, the bound port.
+  for (const std::string& host : {"127.0.0.1:" + p, "localhost:" + p, "LocalHost:" + p, "[::1]:" + p}) {
+    EXPECT_EQ(HttpRequest(port, "/", {{"Host", host}}).result(), http::status::ok) << host;
+  }
+  EXPECT_EQ(WsHandshakeStatus(port, "localhost:" + p, "http://localhost:" + p), 101);
+  Ws own(port, {.origin = "http://" + page.host()});
+  EXPECT_EQ(own.Read()["type"], "hello");
+  own.Send(R"({"cmd":"status","id":1})");
+  EXPECT_EQ(own.Reply()["ok"], true);
+}
+
+// With a token the page is served under any name (another machine reaches
+// it by its name or address), and the token decides who drives.
+TEST(WebServerTest, WithATokenAnyHostGetsThePageAndTheTokenRulesTheWebSocket) {
+  Page page(30.0, "", [](ServerOptions& o) { o.token = "s3cret"; });
+  const std::string evil = "evil.example:" + std::to_string(page.port());
+  EXPECT_EQ(HttpRequest(page.port(), "/", {{"Host", evil}}).result(), http::status::ok);
+  {
+    Ws ws(page.port(), {.origin = "http://" + evil, .host = evil});
+    const nlohmann::json hello = ws.Read();
+    EXPECT_EQ(hello["requires_token"], true);
+    ws.Send(R"({"cmd":"status"})");
+    EXPECT_THAT(ws.Reply().value("error", ""), HasSubstr("authentication required"));
+    EXPECT_TRUE(ws.ClosedByServer());
+  }
+  Ws ws(page.port(), {.origin = "http://" + evil, .host = evil});
+  EXPECT_EQ(ws.Read()["type"], "hello");
+  ws.Send(R"({"cmd":"auth","token":"s3cret","id":1})");
+  const nlohmann::json ok = ws.Read();  // nothing else comes before the reply
+  EXPECT_EQ(ok["ok"], true);
+  EXPECT_EQ(ok["id"], 1);
+  EXPECT_EQ(ws.Read()["type"], "history");  // only now: what was withheld until the token
+}
+
+// server.max_connections counts the page's HTTP connections too.
+TEST(WebServerTest, MaxConnectionsCountsHttpSessions) {
+  Page page(30.0, "", [](ServerOptions& o) {
+    o.tcp = true;
+    o.limits.max_connections = 2;
+  });
+  auto a = std::make_unique<test::HttpConnection>(page.port());
+  test::HttpConnection b(page.port());
+  EXPECT_EQ(a->Get("/").result(), http::status::ok);  // answered: the server holds both now
+  EXPECT_EQ(b.Get("/app.js").result(), http::status::ok);
+  const auto third = Get(page.port(), "/");
+  EXPECT_EQ(third.result(), http::status::service_unavailable);
+  EXPECT_THAT(third.body(), HasSubstr("too many connections: at most 2 (server.max_connections)"));
+  EXPECT_EQ(WsHandshakeStatus(page.port(), page.host(), ""), 503);
+  CommandClient tcp("127.0.0.1", page.tcp_port(), 5.0);
+  EXPECT_THAT(tcp.ReadLine(), HasSubstr("too many connections: at most 2"));
+  EXPECT_TRUE(tcp.ClosedByPeer(5.0));
+  EXPECT_GE(page.counters().refused.load(), 3);
+  // A place freed is a place taken again.
+  a.reset();
+  ASSERT_TRUE(test::WaitFor([&] { return page.counters().open.load() == 1; }, 10.0))
+      << page.counters().open.load() << " open";
+  EXPECT_EQ(Get(page.port(), "/").result(), http::status::ok);
+  EXPECT_EQ(b.Get("/").result(), http::status::ok);
+}
+
+// Failed authentications over /ws count as over TCP, and lock out their
+// address only: the operator on another address keeps driving.
+TEST(WebServerTest, AuthLockOutCoversTheWebSocketAndIsPerAddress) {
+  Page page(30.0, "", [](ServerOptions& o) {
+    o.tcp = true;
+    o.token = "t";
+    o.auth_failures_per_minute = 3;
+  });
+  for (int i = 0; i < 3; ++i) {
+    Ws ws(page.port());
+    EXPECT_EQ(ws.Read()["type"], "hello");
+    ws.Send(R"({"cmd":"auth","token":"guess"})");
+    EXPECT_THAT(ws.Reply().value("error", ""), HasSubstr("authentication failed"));
+    EXPECT_TRUE(ws.ClosedByServer());
+  }
+  EXPECT_EQ(page.counters().auth_failures.load(), 3);
+  // 127.0.0.1 is locked out, on TCP and on /ws, even with the right token.
+  test::LineClient tcp(page.tcp_port(), "127.0.0.1");
+  EXPECT_THAT(tcp.ReadLine(), HasSubstr("too many failed authentications from this address"));
+  {
+    Ws ws(page.port());
+    EXPECT_THAT(ws.Reply().value("error", ""), HasSubstr("too many failed authentications"));
+    EXPECT_TRUE(ws.ClosedByServer());
+  }
+  // 127.0.0.2 is another address: not locked out.
+  Ws other(page.port(), {.source = "127.0.0.2"});
+  EXPECT_EQ(other.Read()["type"], "hello");
+  other.Send(R"({"cmd":"auth","token":"t"})");
+  EXPECT_EQ(other.Reply()["ok"], true);
+  test::LineClient other_tcp(page.tcp_port(), "127.0.0.2");
+  EXPECT_EQ(nlohmann::json::parse(other_tcp.Request(R"({"cmd":"auth","token":"t"})"))["ok"], true);
+  EXPECT_EQ(nlohmann::json::parse(other_tcp.Request(R"({"cmd":"status"})"))["ok"], true);
+}
+
+// A viewer who opens the page late gets the trails so far in one message,
+// recorded while nobody watched, before any frame.
+TEST(WebServerTest, ALateViewerGetsTheHistoryFirst) {
+  Page page(30.0, "", [](ServerOptions& o) { o.tcp = true; });
+  CommandClient c("127.0.0.1", page.tcp_port(), 5.0);
+  EXPECT_THAT(c.Request(R"({"cmd":"set_point","x":0.3,"y":0})"), HasSubstr(R"("ok":true)"));
+  double x = 0.0;
+  ASSERT_TRUE(test::WaitFor(
+      [&] {
+        const nlohmann::json st = nlohmann::json::parse(c.Request(R"({"cmd":"status"})"));
+        if (st.contains("truth")) x = st["truth"][0];  // (absent before the first cycle)
+        return x > 0.06;
+      },
+      20.0))
+      << "x = " << x;
+  EXPECT_EQ(page.counters().ws_open.load(), 0);  // nobody watched
+  Ws late(page.port());
+  EXPECT_EQ(late.Read()["type"], "hello");
+  const nlohmann::json h = late.Read();
+  ASSERT_EQ(h["type"], "history");
+  // 6 cm at a dot per 2 mm moved: about 30 dots of each trail.
+  EXPECT_GE(h["trail"].size(), 10u);
+  EXPECT_GE(h["truth"].size(), 10u);
+  EXPECT_GE(h["ref"].size(), 10u);
+  EXPECT_NEAR(h["truth"][0][0].get<double>(), 0.0, 0.01);  // from the start of the run
+  EXPECT_GE(h["truth"].back()[0].get<double>(), 0.05);
+  EXPECT_LE(h["t_first"].get<double>(), h["t_last"].get<double>());
+  for (std::size_t i = 1; i < h["truth"].size(); ++i) {  // a dot per 2 mm moved, no repeats
+    const double dx = h["truth"][i][0].get<double>() - h["truth"][i - 1][0].get<double>();
+    const double dy = h["truth"][i][1].get<double>() - h["truth"][i - 1][1].get<double>();
+    EXPECT_GE(std::max(std::abs(dx), std::abs(dy)), 0.002 - 1e-4) << i;
+  }
+  // Then what is running (kept up to date with nobody watching), then frames.
+  const nlohmann::json scene = late.Read();
+  ASSERT_EQ(scene["type"], "scene");
+  ASSERT_EQ(scene["targets"].size(), 1u);
+  EXPECT_EQ(scene["targets"][0][0], 0.3);
+  EXPECT_GE(late.Next("frame")["t"].get<double>(), h["t_last"].get<double>());
 }
 
 }  // namespace
