@@ -21,12 +21,13 @@ namespace diffctl::test {
 
 /// Polls `pred` until it holds or `timeout_s` pass; returns its last value.
 /// The pause between polls only spares the CPU: nothing is ordered by it.
-inline bool WaitFor(const std::function<bool()>& pred, double timeout_s) {
+inline bool WaitFor(const std::function<bool()>& pred, double timeout_s,
+                    std::chrono::milliseconds poll = std::chrono::milliseconds(2)) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   for (;;) {
     if (pred()) return true;
     if (std::chrono::steady_clock::now() >= deadline) return pred();
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    std::this_thread::sleep_for(poll);
   }
 }
 

@@ -1,14 +1,17 @@
 // The TCP command server on loopback, with an ephemeral port, against the
 // real-time node on the simulated robot: many clients at once, every reply
 // checked; clients that disconnect mid-line, dribble bytes, send over-long
-// lines, flood; the watchdog; the token. Waits are for conditions with
-// deadlines (the robot is real time), never sleeps for ordering; timing
-// assertions are counts with tolerances (a shared VM).
+// lines, flood; the watchdog; the token and its per-address lock-out; the
+// rate limit; the listen address resolved once. Waits are for conditions
+// with deadlines (test::WaitFor; the robot is real time), never sleeps for
+// ordering; timing assertions are bounds that hold however loaded the
+// machine is (a shared VM, TSan).
 #include "io/command_server.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <functional>
@@ -23,6 +26,7 @@
 #include "io/command_client.h"
 #include "runtime/realtime_node.h"
 #include "tests/io/served_node.h"
+#include "tests/io/web_client.h"
 
 namespace diffctl {
 namespace {
@@ -49,14 +53,10 @@ class Robot {
     CommandClient c = Connect(token_);
     return nlohmann::json::parse(c.Request(R"({"cmd":"status"})"));
   }
-  /// Polls status until `pred` holds or `seconds` pass.
+  /// Polls status until `pred` holds or `seconds` pass; the last status.
   nlohmann::json WaitFor(const std::function<bool(const nlohmann::json&)>& pred, double seconds) const {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    nlohmann::json s = Status();
-    while (!pred(s) && std::chrono::steady_clock::now() < deadline) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      s = Status();
-    }
+    nlohmann::json s;
+    test::WaitFor([&] { return pred(s = Status()); }, seconds, std::chrono::milliseconds(10));
     return s;
   }
   void set_token(const std::string& t) { token_ = t; }
@@ -133,7 +133,7 @@ TEST(ServerTest, TwentyClientsFiveHundredRequestsEachEveryReplyRight) {
   // wait for the control task to drain the mailbox.
   const int expected = motion_ok.load();
   const nlohmann::json s = robot.WaitFor(
-      [&](const nlohmann::json& j) { return j["commands"]["accepted"] == expected; }, 5.0);
+      [&](const nlohmann::json& j) { return j["commands"]["accepted"] == expected; }, 20.0);
   EXPECT_EQ(s["commands"]["accepted"], expected) << "busy replies: " << busy.load();
   EXPECT_EQ(s["commands"]["rejected_by_controller"], 0);
   EXPECT_GE(robot.counters().requests.load(), kClients * kRequests);
@@ -149,13 +149,19 @@ TEST(ServerTest, ClientThatDisconnectsMidLineQueuesNothing) {
     CommandClient c = robot.Connect();
     c.SendRaw(R"({"cmd":"set_point","x":0.5,)");
   }  // closed mid-line
+  ASSERT_TRUE(test::WaitFor([&] { return robot.counters().open.load() == 0; }, 10.0));
+  EXPECT_EQ(robot.counters().requests.load(), 0);  // the partial line was never a request
+  // A command after it: once the controller has applied it, anything queued
+  // before it would have been applied too (the mailbox is in order).
+  CommandClient c = robot.Connect();
+  EXPECT_EQ(nlohmann::json::parse(c.Request(R"({"cmd":"set_point","x":0.2,"y":0.1})"))["ok"], true);
   const nlohmann::json s = robot.WaitFor(
-      [&](const nlohmann::json&) { return robot.counters().open.load() <= 1; }, 5.0);
-  EXPECT_EQ(s["commands"]["accepted"], 0);
-  EXPECT_EQ(s["mode"], "idle");
+      [](const nlohmann::json& j) { return j["target"].is_object() && j["target"]["x"] == 0.2; }, 10.0);
+  EXPECT_EQ(s["target"]["x"], 0.2);
+  EXPECT_EQ(s["commands"]["accepted"], 1);
 }
 
-TEST(ServerTest, ClientSendingOneByteASecondIsCutOffAndDoesNotDelayOthers) {
+TEST(ServerTest, ClientDribblingBytesIsCutOffAtTheLineTimeoutAndDoesNotDelayOthers) {
   ServerOptions o;
   o.limits.line_timeout_s = 2.5;
   Robot robot(o);
@@ -163,27 +169,32 @@ TEST(ServerTest, ClientSendingOneByteASecondIsCutOffAndDoesNotDelayOthers) {
   CommandClient fast = robot.Connect();
   const std::string line = R"({"cmd":"status"})";
   int served = 0;
-  std::string slow_reply;
-  for (std::size_t k = 0; k < line.size(); ++k) {
-    try {
-      slow.SendRaw(std::string(1, line[k]));
-    } catch (const std::exception&) {
-      break;  // closed by the server
-    }
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point first_byte = Clock::now();
+  Clock::time_point last_byte = first_byte;
+  for (std::size_t k = 0; k < 4; ++k) {
+    // Bytes 0.5 s apart (the stimulus, not an ordering: the line timeout is
+    // 2.5 s from the first byte, whatever comes after it).
+    if (k > 0) std::this_thread::sleep_until(first_byte + k * std::chrono::milliseconds(500));
+    slow.SendRaw(std::string(1, line[k]));
+    last_byte = Clock::now();
     // Between the slow client's bytes a normal client is served in full.
     for (int i = 0; i < 5; ++i) {
       if (nlohmann::json::parse(fast.Request(R"({"cmd":"status"})"))["ok"] == true) ++served;
     }
-    if (k == 2) break;  // bytes at 0, 1 and 2 s; the line timeout is 2.5 s
-    std::this_thread::sleep_for(std::chrono::seconds(1));
   }
-  EXPECT_EQ(served, 15);
+  EXPECT_EQ(served, 20);
   // (No more bytes: one sent after the server has closed would be answered
   // with a reset, which discards the unread reply.)
-  slow_reply = slow.ReadLine();  // the server's word, at line_timeout
+  const std::string slow_reply = slow.ReadLine();  // the server's word, at line_timeout (5 s read timeout)
+  const Clock::time_point cut = Clock::now();
   EXPECT_THAT(slow_reply, HasSubstr("line not ended within 2.5 s"));
-  EXPECT_TRUE(slow.ClosedByPeer(2.0));
+  EXPECT_TRUE(slow.ClosedByPeer(5.0));
   EXPECT_EQ(robot.counters().timeouts.load(), 1);
+  // Not before the timeout, and counted from the first byte, not the last
+  // (that would be at least 2.5 s after last_byte).
+  EXPECT_GE(std::chrono::duration<double>(cut - first_byte).count(), 2.5);
+  EXPECT_LT(std::chrono::duration<double>(cut - last_byte).count(), 2.5);
 }
 
 TEST(ServerTest, OverLongLineGetsOneErrorAndTheNextLineIsServed) {
@@ -243,18 +254,24 @@ TEST(ServerTest, TokenIsRequiredWhenSet) {
   EXPECT_GE(robot.log_lines(), 1);  // failures are logged (at most one line a second)
 }
 
-TEST(ServerTest, RepeatedAuthFailuresLockOutNewConnections) {
+TEST(ServerTest, RepeatedAuthFailuresLockOutTheirAddressOnly) {
   ServerOptions o;
   o.token = "t";
   o.auth_failures_per_minute = 3;
   Robot robot(o);
   for (int i = 0; i < 3; ++i) {
     CommandClient c = robot.Connect();
-    c.Request(R"({"cmd":"auth","token":"no"})");
+    EXPECT_THAT(c.Request(R"({"cmd":"auth","token":"no"})"), HasSubstr("authentication failed"));
   }
   CommandClient c = robot.Connect();
-  EXPECT_THAT(c.ReadLine(), HasSubstr("too many failed authentications"));
-  EXPECT_TRUE(c.ClosedByPeer(2.0));
+  EXPECT_THAT(c.ReadLine(), HasSubstr("too many failed authentications from this address"));
+  EXPECT_TRUE(c.ClosedByPeer(5.0));
+  EXPECT_THROW(robot.Connect("t"), std::runtime_error);  // the right token too, from there
+  // The operator on another address is not locked out by them.
+  test::LineClient other(robot.port(), "127.0.0.2");
+  EXPECT_EQ(nlohmann::json::parse(other.Request(R"({"cmd":"auth","token":"t"})"))["ok"], true);
+  EXPECT_EQ(nlohmann::json::parse(other.Request(R"({"cmd":"status"})"))["ok"], true);
+  EXPECT_EQ(robot.counters().auth_failures.load(), 3);
 }
 
 TEST(ServerTest, OffLoopbackNeedsAToken) {
@@ -278,6 +295,52 @@ TEST(ServerTest, OffLoopbackNeedsAToken) {
   }
 }
 
+// A name is resolved once: the address that passed the loopback check is the
+// one bound. (A name whose second answer is 0.0.0.0 would otherwise listen
+// everywhere without a token.)
+TEST(ServerTest, ResolvesTheListenHostOnceAndBindsWhatItChecked) {
+  ServerOptions o;
+  o.listen = {"robot.test", 0};
+  o.http = true;
+  o.http_listen = {"page.test", 0};
+  o.log = [](const std::string&) {};
+  std::vector<std::string> asked;
+  o.resolve = [&asked](const std::string& host) -> std::vector<std::string> {
+    asked.push_back(host);
+    const bool first = std::count(asked.begin(), asked.end(), host) == 1;
+    return {first ? "127.0.0.1" : "0.0.0.0"};
+  };
+  CommandServer server(o, Params{});
+  server.Start();
+  EXPECT_EQ(asked, (std::vector<std::string>{"robot.test", "page.test"}));
+  CommandClient c("127.0.0.1", server.port(), 5.0);  // bound on loopback
+  EXPECT_THAT(c.Request(R"({"cmd":"status"})"), HasSubstr("the controller is not running"));
+  EXPECT_EQ(test::HttpRequest(server.http_port(), "/",
+                              {{"Host", "127.0.0.1:" + std::to_string(server.http_port())}})
+                .result(),
+            boost::beast::http::status::ok);
+  server.Stop();
+
+  // Every address of the name must be loopback; an unknown name is said so.
+  ServerOptions mixed = o;
+  mixed.http = false;
+  mixed.resolve = [](const std::string&) { return std::vector<std::string>{"127.0.0.1", "192.0.2.7"}; };
+  auto start_error = [](CommandServer& server) -> std::string {
+    try {
+      server.Start();
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return "(started)";
+  };
+  CommandServer m(mixed, Params{});
+  EXPECT_THAT(start_error(m), HasSubstr("listening on robot.test (not a loopback address) needs --token"));
+  ServerOptions unknown = mixed;
+  unknown.resolve = [](const std::string&) { return std::vector<std::string>{}; };
+  CommandServer u(unknown, Params{});
+  EXPECT_THAT(start_error(u), HasSubstr("cannot listen on robot.test:0: unknown host"));
+}
+
 TEST(ServerTest, TooManyConnectionsAreToldSo) {
   ServerOptions o;
   o.limits.max_connections = 2;
@@ -290,21 +353,52 @@ TEST(ServerTest, TooManyConnectionsAreToldSo) {
   EXPECT_EQ(nlohmann::json::parse(b.Request(R"({"cmd":"status"})"))["ok"], true);
 }
 
-TEST(ServerTest, RateLimitAnswersWithErrors) {
+// The token is taken before the line is parsed: a refused line costs no
+// parse, so its reply cannot echo the id, and it is not counted as rejected.
+TEST(ServerTest, RateLimitRefusesBeforeParsing) {
   ServerOptions o;
-  o.limits.rate_limit_hz = 5;
+  o.limits.rate_limit_hz = 1e-3;  // no refill within the test: the burst alone
   o.limits.rate_burst = 10;
   Robot robot(o);
   CommandClient c = robot.Connect();
-  int limited = 0;
+  std::string lines;
+  for (int i = 0; i < 40; ++i) lines += fmt::format(R"({{"cmd":"bogus","id":{}}})", i) + "\n";
+  c.SendRaw(lines);
   for (int i = 0; i < 40; ++i) {
-    const std::string r = c.Request(R"({"cmd":"status"})");
-    if (r.find("rate limit: at most 5 requests a second") != std::string::npos) ++limited;
+    const nlohmann::json r = nlohmann::json::parse(c.ReadLine());
+    EXPECT_EQ(r["ok"], false);
+    if (i < 10) {
+      EXPECT_THAT(r.value("error", ""), HasSubstr("unknown command 'bogus'")) << i;
+      EXPECT_EQ(r.value("id", -1), i);
+    } else {
+      EXPECT_THAT(r.value("error", ""), HasSubstr("rate limit: at most 0.001 requests a second")) << i;
+      EXPECT_FALSE(r.contains("id")) << i;  // never parsed
+    }
   }
-  // 10 in the burst, about 5 a second after: at least 25 of 40 refused (the
-  // 40 take well under 3 s).
-  EXPECT_GE(limited, 25);
-  EXPECT_LE(limited, 30);
+  EXPECT_EQ(robot.counters().rate_limited.load(), 30);
+  EXPECT_EQ(robot.counters().rejected.load(), 10);
+}
+
+TEST(ServerTest, RateLimitRefillsAtItsRate) {
+  ServerOptions o;
+  o.limits.rate_limit_hz = 2;
+  o.limits.rate_burst = 3;
+  Robot robot(o);
+  CommandClient c = robot.Connect();
+  const auto t0 = std::chrono::steady_clock::now();
+  int passed = 0;
+  for (int i = 0; i < 12; ++i) {
+    if (nlohmann::json::parse(c.Request(R"({"cmd":"status"})"))["ok"] == true) ++passed;
+  }
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // The burst, plus at most 2 a second of the time the 12 took (however long that was).
+  EXPECT_GE(passed, 3);
+  EXPECT_LE(passed, 3 + static_cast<int>(elapsed * 2.0) + 1) << elapsed << " s";
+  EXPECT_GE(robot.counters().rate_limited.load(), 12 - passed);
+  // Refused now; served again once the bucket has refilled.
+  EXPECT_TRUE(test::WaitFor(
+      [&] { return nlohmann::json::parse(c.Request(R"({"cmd":"status"})"))["ok"] == true; }, 10.0,
+      std::chrono::milliseconds(100)));
 }
 
 TEST(ServerTest, ParsesListenAddresses) {
