@@ -495,7 +495,9 @@ std::vector<KeySpec> BuildSchema() {
   // server: limits of each command connection (docs/protocol.md).
   k.push_back(MakeKey(DIFFCTL_FIELD(params.server.max_connections),
                       {"server.max_connections", "", Closed(1, 10000),
-                       "command connections at once; one more is told so and closed", kServer}));
+                       "connections at once (TCP commands, the page's HTTP and WebSocket); one "
+                       "more is told so and closed",
+                       kServer}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.server.rate_limit_hz),
                       {"server.rate_limit", "1/s", OpenClosed(0, 1e6),
                        "sustained requests a second per connection; above it, error replies",

@@ -152,6 +152,36 @@ function decodeScene(m, warnings) {
   };
 }
 
+/** A list of [x, y] points; unusable ones are skipped (and counted in a warning). */
+function xyList(m, key, warnings) {
+  const v = m[key];
+  if (v === undefined || v === null) return [];
+  if (!Array.isArray(v)) {
+    warnings.push(`${key}: not a list`);
+    return [];
+  }
+  const out = [];
+  let bad = 0;
+  for (const p of v) {
+    if (Array.isArray(p) && p.length >= 2 && isNum(p[0]) && isNum(p[1])) out.push([p[0], p[1]]);
+    else bad++;
+  }
+  if (bad) warnings.push(`${key}: ${bad} unusable point(s) skipped`);
+  return out;
+}
+
+/** The trails of the run so far, sent once on connect (docs/telemetry.md). */
+function decodeHistory(m, warnings) {
+  return {
+    type: "history",
+    t_first: isNum(m.t_first) ? m.t_first : null,
+    t_last: isNum(m.t_last) ? m.t_last : null,
+    trail: xyList(m, "trail", warnings),
+    truth: xyList(m, "truth", warnings),
+    ref: xyList(m, "ref", warnings),
+  };
+}
+
 function decodeReply(m) {
   const reply = { ok: m.ok, id: "id" in m && (isNum(m.id) || typeof m.id === "string") ? m.id : null, raw: m };
   if (!m.ok) reply.error = typeof m.error === "string" ? m.error : "error reply without a message";
@@ -160,7 +190,7 @@ function decodeReply(m) {
 
 /**
  * Decode one text message.
- * @returns {{kind: "hello"|"frame"|"scene"|"reply", msg: object, warnings: string[]}
+ * @returns {{kind: "hello"|"frame"|"scene"|"history"|"reply", msg: object, warnings: string[]}
  *          | {kind: "unknown", type: string, warnings: string[]}
  *          | {kind: "bad", error: string}}
  */
@@ -186,6 +216,8 @@ export function decodeMessage(text) {
       }
       case "scene":
         return { kind: "scene", msg: decodeScene(m, warnings), warnings };
+      case "history":
+        return { kind: "history", msg: decodeHistory(m, warnings), warnings };
       default:
         return { kind: "unknown", type: m.type, warnings };
     }

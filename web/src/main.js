@@ -9,6 +9,7 @@ import { FieldInput } from "./input.js";
 import { VelocityPad } from "./velpad.js";
 import { Plots } from "./plots.js";
 import { Connection, wsUrlFor, tokenFromHash } from "./connection.js";
+import { applyMotionControls, takesMotion } from "./controls.js";
 import * as P from "./protocol.js";
 
 const $ = (id) => document.getElementById(id);
@@ -181,6 +182,10 @@ const conn = new Connection(wsUrlFor(location.href), {
       case "scene":
         store.setScene(d.msg);
         return;
+      case "history":
+        store.setHistory(d.msg);
+        viewDirty = true;
+        return;
       case "reply":
         onReply(d.msg);
         return;
@@ -249,6 +254,7 @@ function numberInput(id, fallback) {
 
 function doHalt() {
   pad.cancel();
+  if (!canCommand()) return; // a replay: there is nothing to halt (and no HALT button)
   const b = $("halt");
   b.classList.add("flash");
   setTimeout(() => b.classList.remove("flash"), 150);
@@ -256,7 +262,7 @@ function doHalt() {
 }
 
 function canCommand() {
-  return !isReplay();
+  return takesMotion(store.hello);
 }
 
 const input = new FieldInput(canvas, view, ui, {
@@ -355,9 +361,7 @@ function clearTrails() {
 }
 
 function applyEnabled() {
-  const ok = canCommand();
-  for (const id of ["tool-point", "tool-path", "path-speed", "pad-speed"]) $(id).disabled = !ok;
-  $("pad-wrap").classList.toggle("disabled", !ok);
+  const ok = applyMotionControls(document, store.hello);
   pad.draw();
   if (!ok) setTool("point");
 }
@@ -620,5 +624,6 @@ const api = {
 Object.defineProperty(window, "__diffctl", { value: Object.freeze(api), writable: false, configurable: false });
 
 setTool("point");
+applyEnabled(); // hidden until a hello says the server takes motion commands
 updateStatus();
 conn.connect();

@@ -36,6 +36,7 @@ export class Store {
     this.lastWarning = null;
     this.seqGaps = 0; // frames missed as seen from seq
     this.lastSeq = null;
+    this.lastT = null; // the newest time seen [s] (a frame's, or a history's end)
     this.resets = 0; // time went backwards (replay seek, server restart)
     this.version = 0; // bumped on each change, for redraws
     this.rateWindow = []; // arrival times of recent messages [ms]
@@ -89,13 +90,34 @@ export class Store {
     this.version++;
   }
 
+  /**
+   * The server's history of the run, sent on connect: it replaces the
+   * trails (a late viewer sees the trail so far; a reconnecting one loses
+   * nothing the server kept). A history that ends before what the page has
+   * seen is another run, or a replay sought back: everything is cleared.
+   */
+  setHistory(h) {
+    if (this.lastT !== null && (h.t_last === null || h.t_last < this.lastT - 1e-9)) {
+      this.clearHistory();
+      this.resets++;
+    }
+    this.trail.clear();
+    this.truthTrail.clear();
+    this.refTrail.clear();
+    for (const [x, y] of h.trail) pushIfMoved(this.trail, x, y);
+    for (const [x, y] of h.truth) pushIfMoved(this.truthTrail, x, y);
+    for (const [x, y] of h.ref) pushIfMoved(this.refTrail, x, y);
+    this.lastT = h.t_last;
+    this.version++;
+  }
+
   addFrame(f) {
-    const prev = this.lastFrame;
-    if (prev && f.t < prev.t - 1e-9) {
+    if (this.lastT !== null && f.t < this.lastT - 1e-9) {
       // Time went backwards: a replay seek or a restarted server.
       this.clearHistory();
       this.resets++;
     }
+    this.lastT = f.t;
     if (f.seq !== null) {
       if (this.lastSeq !== null && f.seq > this.lastSeq + 1) this.seqGaps += f.seq - this.lastSeq - 1;
       this.lastSeq = f.seq;

@@ -330,6 +330,30 @@ export function startServer(opts) {
     ...(rec ? { replay: { t_start: rec.t_start, t_end: rec.t_end, file: "fake/figure_eight.csv" } } : {}),
   });
 
+  // What a late viewer gets after the hello (docs/telemetry.md): the trails so far, a dot per 2 mm moved.
+  const hist = { t_first: null, t_last: null, trail: [], truth: [], ref: [] };
+  const HISTORY_POINTS = 10000;
+  function pushMoved(list, p) {
+    if (!p) return;
+    const l = list[list.length - 1];
+    if (l && Math.abs(p[0] - l[0]) < 0.002 && Math.abs(p[1] - l[1]) < 0.002) return;
+    list.push([p[0], p[1]]);
+    if (list.length > HISTORY_POINTS) list.shift();
+  }
+  function remember(f) {
+    if (hist.t_last !== null && f.t < hist.t_last - 1e-9) {
+      // A replay went back: the history starts again.
+      hist.t_first = null;
+      for (const k of ["trail", "truth", "ref"]) hist[k] = [];
+    }
+    if (hist.t_first === null) hist.t_first = f.t;
+    hist.t_last = f.t;
+    pushMoved(hist.trail, f.pose);
+    pushMoved(hist.truth, f.truth);
+    pushMoved(hist.ref, f.ref);
+  }
+  const historyText = () => JSON.stringify({ type: "history", ...hist });
+
   function currentScene() {
     if (!rec) return robot.scene();
     let s = rec.scenes[0].scene;
@@ -367,6 +391,7 @@ export function startServer(opts) {
       }
       client.needsAuth = false;
       client.ws.send(replyText(true, {}, id));
+      client.ws.send(historyText());
       client.ws.send(JSON.stringify(currentScene()));
       return;
     }
@@ -472,7 +497,10 @@ export function startServer(opts) {
       log(`${new Date().toISOString()} client closed (${server.clients.size} open)`);
     };
     ws.send(JSON.stringify(hello()));
-    if (!client.needsAuth) ws.send(JSON.stringify(currentScene()));
+    if (!client.needsAuth) {
+      ws.send(historyText());
+      ws.send(JSON.stringify(currentScene()));
+    }
   });
 
   // The loop: step the robot in wall time, send frames at the telemetry rate.
@@ -493,6 +521,7 @@ export function startServer(opts) {
       f = frameOf(robot, { withTiming: frameNo % 30 === 0 });
     }
     frameNo++;
+    remember(f);
     const s = currentScene();
     if (s.version !== lastSceneVersion) {
       lastSceneVersion = s.version;

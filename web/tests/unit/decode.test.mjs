@@ -154,3 +154,21 @@ test("unknown message types are reported as such (ignored, not bad)", () => {
   assert.equal(d.kind, "unknown");
   assert.equal(d.type, "log");
 });
+
+test("history: the trails as [x, y] lists; bad points skipped with a warning, never thrown", () => {
+  const d = decodeMessage(JSON.stringify({ type: "history", t_first: 0.052, t_last: 12.5, trail: [[0, 0], [0.1, 0.2, 9]], truth: [[0, 0], ["x", 1], null], ref: [] }));
+  assert.equal(d.kind, "history");
+  assert.deepEqual(d.msg.trail, [[0, 0], [0.1, 0.2]]);
+  assert.deepEqual(d.msg.truth, [[0, 0]]);
+  assert.deepEqual(d.msg.ref, []);
+  assert.equal(d.msg.t_first, 0.052);
+  assert.equal(d.msg.t_last, 12.5);
+  assert.deepEqual(d.warnings, ["truth: 2 unusable point(s) skipped"]);
+  const empty = decodeMessage('{"type":"history","t_first":null,"t_last":null,"trail":[],"truth":[],"ref":[]}');
+  assert.equal(empty.kind, "history");
+  assert.equal(empty.msg.t_last, null);
+  assert.deepEqual(empty.msg.trail, []);
+  const odd = decodeMessage('{"type":"history","trail":{"x":1}}');
+  assert.deepEqual(odd.msg.trail, []);
+  assert.deepEqual(odd.warnings, ["trail: not a list"]);
+});

@@ -117,6 +117,21 @@ test("hello first, then a scene, then frames that the page decodes", async () =>
   c.close();
 });
 
+test("a late client gets the history after the hello, before the scene and the frames", async () => {
+  const first = await connect();
+  for (let i = 0; i < 3; i++) await first.next((t) => t.includes('"frame"'));
+  const late = await connect();
+  assert.equal(decodeMessage(await late.next()).kind, "hello");
+  const h = decodeMessage(await late.next());
+  assert.equal(h.kind, "history");
+  assert.deepEqual(h.warnings, []);
+  assert.ok(h.msg.trail.length >= 1);
+  assert.ok(h.msg.t_last >= h.msg.t_first);
+  assert.equal(decodeMessage(await late.next()).kind, "scene");
+  first.close();
+  late.close();
+});
+
 test("replies: ok with the id last, errors with the server's message, one per request", async () => {
   const c = await connect();
   c.send('{"cmd":"set_point","x":0.4,"y":0.3,"id":1}');

@@ -55,3 +55,49 @@ test("message rate over the last 2 s", () => {
   assert.equal(Math.round(s.messageRate(3000)), 30);
   assert.equal(s.messageRate(10000), 0);
 });
+
+const history = (o) => decodeMessage(JSON.stringify({ type: "history", ...o })).msg;
+
+test("a late viewer's history fills the trails before any frame", () => {
+  const s = new Store({ trailCapacity: 100, seriesCapacity: 1000 });
+  s.setHistory(history({ t_first: 0, t_last: 5, trail: [[0, 0], [0.01, 0], [0.02, 0]], truth: [[0, 0], [0.01, 0]], ref: [[0.03, 0]] }));
+  assert.equal(s.trail.length, 3);
+  assert.equal(s.truthTrail.length, 2);
+  assert.equal(s.refTrail.length, 1);
+  assert.equal(s.trail.last(0), 0.02);
+  assert.equal(s.series.length, 0); // the plots start with the frames
+  // The frames continue the trail; a frame at the history's end is not "time going back".
+  s.addFrame(frame(5, 0.03));
+  assert.equal(s.resets, 0);
+  assert.equal(s.trail.length, 4);
+});
+
+test("a reconnect to the same run: the server's history replaces the trails, plots kept", () => {
+  const s = new Store({ trailCapacity: 100, seriesCapacity: 1000 });
+  for (let i = 0; i < 5; i++) s.addFrame(frame(i, i * 0.01));
+  s.newConnection();
+  s.setHistory(history({ t_first: 0, t_last: 7, trail: [[0, 0], [0.01, 0], [0.02, 0], [0.05, 0], [0.07, 0]] }));
+  assert.equal(s.resets, 0);
+  assert.equal(s.trail.length, 5);
+  assert.equal(s.trail.last(0), 0.07);
+  assert.equal(s.truthTrail.length, 0);
+  assert.equal(s.series.length, 5);
+});
+
+test("a history that ends before what the page saw (a restarted server) clears everything", () => {
+  const s = new Store({ trailCapacity: 100, seriesCapacity: 1000 });
+  for (let i = 0; i < 5; i++) s.addFrame(frame(10 + i, i * 0.01));
+  s.setHistory(history({ t_first: 0, t_last: 1, trail: [[1, 1]] }));
+  assert.equal(s.resets, 1);
+  assert.equal(s.series.length, 0);
+  assert.equal(s.trail.length, 1);
+  // Its frames follow without another reset.
+  s.addFrame(frame(1.1, 1));
+  assert.equal(s.resets, 1);
+  // An empty history (nothing recorded yet) after frames: another run too.
+  s.setHistory(history({ t_first: null, t_last: null }));
+  assert.equal(s.resets, 2);
+  assert.equal(s.trail.length, 0);
+  s.addFrame(frame(0, 0));
+  assert.equal(s.resets, 2);
+});
