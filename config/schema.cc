@@ -465,6 +465,9 @@ std::vector<KeySpec> BuildSchema() {
                       {"server.max_connections", "", Closed(1, 10000),
                        "connections at once (TCP commands, the page's HTTP and WebSocket); one "
                        "more is told so and closed"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.server.max_line_bytes),
+                      {"server.max_line_bytes", "B", Closed(256, 64 << 20),
+                       "longest request line or WebSocket message (a long follow_path)"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.server.rate_limit_hz),
                       {"server.rate_limit", "1/s", OpenClosed(0, 1e6),
                        "sustained requests a second per connection; above it, error replies"}));

@@ -159,6 +159,7 @@ struct ServerParams {
   double rate_burst = 100.0;     // requests a connection may send at once
   double idle_timeout_s = 300.0; // no byte for this long: the connection is closed
   double line_timeout_s = 10.0;  // a started line not ended within this: error, closed
+  int max_line_bytes = 1 << 20;  // a request line (a WebSocket message) at most this long
 };
 
 /// The playing field: set_point targets must lie inside it.

@@ -643,7 +643,11 @@ Planner::PathEntry Planner::AdvancePath(const PathEntry& from, double dtau) {
 
 const Reference& Planner::Step(double t_s, const Pose2& estimate) {
   double dt = t_s - last_t_;
-  if (!(dt > 0.0 && dt < 1.0)) dt = period_s_;
+  // The longest controller.period allowed (docs/config.md): a longer gap since
+  // the last cycle is the first cycle or a stall, and the reference advances
+  // one period instead.
+  constexpr double kMaxCycleGap_s = 1.0;
+  if (!(dt > 0.0 && dt < kMaxCycleGap_s)) dt = period_s_;
   last_t_ = t_s;
   if (mode_ == MotionMode::kIdle || mode_ == MotionMode::kHalted) {
     reference_ = {ReferenceKind::kNone, estimate, {}, {}, false};

@@ -108,9 +108,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // The whole input as one line.
   CheckResult(bytes, diffctl::ParseRequest(bytes, params), params);
 
-  // Framed in chunks of 1..64 bytes, with the protocol's limit or a small one.
+  // Framed in chunks of 1..64 bytes, with a 4096-byte limit or a small one.
   const std::size_t chunk = 1 + (control & 63);
-  const std::size_t max = (control & 64) ? 16 : diffctl::kMaxLineBytes;
+  const std::size_t max = (control & 64) ? 16 : 4096;
   LineFramer framer(max);
   Events events{{}, max};
   for (std::size_t at = 0; at < bytes.size(); at += chunk) {

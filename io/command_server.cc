@@ -301,14 +301,28 @@ HandleResult CommandServer::Impl::Handle(ClientState& client, std::string_view l
     port->Halt(arrival_ns);
     return {EncodeOk(p.id_json)};
   }
-  if (!port->Submit(p.request.command, p.request.points, arrival_ns)) {
-    c.mailbox_full.fetch_add(1, std::memory_order_relaxed);
-    return {EncodeError("busy: the control task's command mailbox is full; send it again",
+  // A follow_path is fitted and profiled in Submit, here on the server's thread.
+  SubmitNote note;
+  if (!port->Submit(p.request.command, p.request.points, arrival_ns, &note)) {
+    if (note.error.empty() || note.error.view().starts_with("busy")) {
+      c.mailbox_full.fetch_add(1, std::memory_order_relaxed);
+    } else {
+      c.rejected.fetch_add(1, std::memory_order_relaxed);
+    }
+    return {EncodeError(note.error.empty()
+                            ? std::string_view("busy: the control task's command mailbox is full; "
+                                               "send it again")
+                            : note.error.view(),
                         p.id_json)};
   }
   // Kept for the page's scene (the targets and the path of what is running).
   submitted.push_back({next_seq++, p.request.command, std::move(p.request.points)});
   if (submitted.size() > 64) submitted.pop_front();
+  if (!note.warning.empty()) {
+    // Queued, but the sender should know (a path whose curvature caps its speed).
+    return {EncodeObject("\"ok\":true,\"warning\":" + nlohmann::json(note.warning.str()).dump(),
+                         p.id_json)};
+  }
   return {EncodeOk(p.id_json)};
 }
 
@@ -318,7 +332,11 @@ class TcpSession : public std::enable_shared_from_this<TcpSession> {
  public:
   using Impl = CommandServer::Impl;
   TcpSession(Impl* server, tcp::socket socket)
-      : server_(server), socket_(std::move(socket)), timer_(server->io), client_(server->options) {
+      : server_(server),
+        socket_(std::move(socket)),
+        timer_(server->io),
+        client_(server->options),
+        framer_(static_cast<std::size_t>(server->params.server.max_line_bytes)) {
     boost::system::error_code ec;
     const auto ep = socket_.remote_endpoint(ec);
     client_.address = ec ? "?" : ep.address().to_string();

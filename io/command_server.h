@@ -8,7 +8,7 @@
 // hands validated commands to the control task through the node's lock-free
 // port (runtime/node_port.h): the control task never waits for the network.
 //
-// Limits per connection (config section `server`): the 4096-byte line (a
+// Limits per connection (config section `server`): server.max_line_bytes (a
 // longer one is answered with an error and discarded as it arrives, never
 // buffered whole), a token-bucket rate limit, an idle timeout and a
 // line timeout (a line started and not ended: a client sending one byte a

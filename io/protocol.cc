@@ -702,9 +702,10 @@ std::string PartialId(const DomBuilder& dom, const std::string& field_at_fault) 
 }
 
 void Parse(std::string_view line, const Params& params, Receiver receiver, ParseResult* result) {
-  if (line.size() > kMaxLineBytes) {
+  const auto max_line = static_cast<std::size_t>(params.server.max_line_bytes);
+  if (line.size() > max_line) {
     result->error = "line is " + std::to_string(line.size()) + " bytes; at most " +
-                    std::to_string(kMaxLineBytes) + " allowed";
+                    std::to_string(max_line) + " allowed (server.max_line_bytes)";
     return;
   }
   std::string_view text = line;

@@ -2,7 +2,8 @@
 // request or an error out; replies to bytes. No I/O, no clocks, no global
 // state, so it is fuzzed (fuzz/codec_fuzz.cc) and unit-tested on its own.
 //
-// One request a line, newline-delimited JSON, at most kMaxLineBytes a line.
+// One request a line, newline-delimited JSON, at most server.max_line_bytes a line
+// (kDefaultMaxLineBytes).
 // Request: {"cmd": NAME, ...fields..., "id": optional}. Every request gets
 // exactly one reply: {"ok": true, "id": ...} or
 // {"ok": false, "error": "what was wrong and what is allowed", "id": ...}.
@@ -21,7 +22,9 @@
 
 namespace diffctl {
 
-inline constexpr std::size_t kMaxLineBytes = 4096;  // without the newline
+/// The default of server.max_line_bytes, without the newline: room for a
+/// follow_path of 20 000 points (planner.max_path_points) of 6 decimals.
+inline constexpr std::size_t kDefaultMaxLineBytes = std::size_t{1} << 20;
 
 enum class RequestKind {
   kMotion,  // set_velocity, set_angular_velocity, set_point, set_trajectory, follow_path, halt
@@ -76,8 +79,8 @@ std::string EncodeError(std::string_view error, std::string_view id_json);
 std::string EncodeObject(std::string_view body_json, std::string_view id_json);
 
 /// The error text of a line longer than `max_line` bytes (LineFramer's
-/// kTooLong): "line is longer than 4096 bytes; at most 4096 allowed ...".
-std::string TooLongLineError(std::size_t max_line = kMaxLineBytes);
+/// kTooLong): "line is longer than N bytes; at most N allowed ...".
+std::string TooLongLineError(std::size_t max_line = kDefaultMaxLineBytes);
 
 /// Splits a byte stream into lines of at most `max_line` bytes. A longer line
 /// is reported once, as soon as it passes the limit, and its remaining bytes
@@ -87,7 +90,7 @@ std::string TooLongLineError(std::size_t max_line = kMaxLineBytes);
 /// the rest of that Feed's bytes are not processed.
 class LineFramer {
  public:
-  explicit LineFramer(std::size_t max_line = kMaxLineBytes);
+  explicit LineFramer(std::size_t max_line = kDefaultMaxLineBytes);
 
   struct Event {
     enum Kind { kLine, kTooLong } kind;

@@ -107,6 +107,10 @@ bool IsLoopbackHostHeader(std::string_view host_header, int bound_port) {
   return std::stoi(port) == bound_port;
 }
 
+// The drawn body's length per track width: the page's default robot drawing,
+// 75 mm long on its 70 mm track (web/src/decode.js), scaled with the track.
+constexpr double kDrawnLengthPerTrack = 1.07;
+
 constexpr const char* kNotBuiltPage =
     "<!doctype html><meta charset=utf-8><title>diffctl</title>"
     "<body style='font-family:sans-serif;background:#111;color:#ddd;padding:2em'>"
@@ -129,7 +133,8 @@ class WebSession : public std::enable_shared_from_this<WebSession> {
 
   /// Accepts the WebSocket; with `refuse`, says why (an error reply) and closes.
   void Start(http::request<http::string_body> request, std::string refuse = "") {
-    ws_.read_message_max(kMaxWsMessage);
+    // A message a little over the line limit still gets its error reply; far over, the close.
+    ws_.read_message_max(std::max(kMaxWsMessage, 2 * MaxLine()));
     // A small kernel send buffer: a client that stalls is dropped frames after
     // about 2 s of them at 30 Hz, instead of getting seconds of stale ones later.
     beast::error_code ec;
@@ -191,6 +196,8 @@ class WebSession : public std::enable_shared_from_this<WebSession> {
   }
 
  private:
+  std::size_t MaxLine() const { return static_cast<std::size_t>(server_->params.server.max_line_bytes); }
+
   void Read() {
     auto self = shared_from_this();
     ws_.async_read(buffer_, [this, self](beast::error_code ec, std::size_t) {
@@ -207,12 +214,13 @@ class WebSession : public std::enable_shared_from_this<WebSession> {
                                 "message (a JSON object, docs/protocol.md)",
                                 "")),
               false);
-      } else if (text.size() > kMaxLineBytes) {
+      } else if (text.size() > MaxLine()) {
         server_->counters.requests.fetch_add(1, std::memory_order_relaxed);
         server_->counters.too_long.fetch_add(1, std::memory_order_relaxed);
         server_->counters.rejected.fetch_add(1, std::memory_order_relaxed);
-        Queue(Strip(EncodeError(fmt::format("message is {} bytes; at most {} allowed", text.size(),
-                                            kMaxLineBytes),
+        Queue(Strip(EncodeError(fmt::format("message is {} bytes; at most {} allowed "
+                                            "(server.max_line_bytes)",
+                                            text.size(), MaxLine()),
                                 "")),
               false);
       } else {
@@ -485,7 +493,7 @@ std::string CommandServer::Impl::HelloMessage() const {
                 {"y_max", params.field.y_max_m}};
   j["robot"] = {{"track_width", params.robot.track_width_m},
                 {"wheel_radius", params.robot.wheel_radius_m},
-                {"length", 1.07 * params.robot.track_width_m}};
+                {"length", kDrawnLengthPerTrack * params.robot.track_width_m}};
   j["limits"] = {{"v_max", params.limits.v_max_mps}, {"w_max", params.limits.w_max_radps}};
   j["controller_period"] = params.controller.period_s;
   j["telemetry_rate"] = options.telemetry_rate_hz;

@@ -121,6 +121,7 @@ server:
   rate_burst: 100                         # [-] requests a connection may send at once before the rate limit
   idle_timeout: 300                       # [s] a connection that sends nothing for this long is closed
   line_timeout: 10                        # [s] a line not ended within this of its first byte: error, closed
+  max_line_bytes: 1048576                 # [B] longest request line or WebSocket message (a long follow_path)
 
 field:
   x_min: -2.5                             # [m] lower x edge of the field

@@ -243,12 +243,19 @@ std::string HaltOfLength(std::size_t n) {
 }
 
 TEST(ParseRequestTest, LineLength) {
-  EXPECT_TRUE(Parse(HaltOfLength(kMaxLineBytes)).ok);
-  EXPECT_EQ(ErrorOf(HaltOfLength(kMaxLineBytes + 1)), "line is 4097 bytes; at most 4096 allowed");
+  // server.max_line_bytes: the default holds a follow_path of 20 000 points.
+  EXPECT_TRUE(Parse(HaltOfLength(kDefaultMaxLineBytes)).ok);
+  EXPECT_THAT(ErrorOf(HaltOfLength(kDefaultMaxLineBytes + 1)),
+              HasSubstr("line is 1048577 bytes; at most 1048576 allowed"));
+  Params short_lines;
+  short_lines.server.max_line_bytes = 4096;
+  EXPECT_TRUE(Parse(HaltOfLength(4096), short_lines).ok);
+  EXPECT_EQ(ErrorOf(HaltOfLength(4097), short_lines),
+            "line is 4097 bytes; at most 4096 allowed (server.max_line_bytes)");
   // The '\r' counts, as in LineFramer.
-  EXPECT_EQ(ErrorOf(HaltOfLength(kMaxLineBytes) + "\r"),
-            "line is 4097 bytes; at most 4096 allowed");
-  EXPECT_THAT(ErrorOf(std::string(100000, '{')), HasSubstr("line is 100000 bytes"));
+  EXPECT_EQ(ErrorOf(HaltOfLength(4096) + "\r", short_lines),
+            "line is 4097 bytes; at most 4096 allowed (server.max_line_bytes)");
+  EXPECT_THAT(ErrorOf(std::string(100000, '{'), short_lines), HasSubstr("line is 100000 bytes"));
 }
 
 TEST(ParseRequestTest, NulBytes) {
@@ -605,7 +612,7 @@ TEST(ParseRequestTest, PointCounts) {
   // The most points a line holds, with the defaults: accepted.
   std::string line = R"({"cmd":"set_trajectory","points":[)";
   int n = 0;
-  while (line.size() + 8 < kMaxLineBytes) line += (n++ ? ",[0,0]" : "[0,0]");
+  while (line.size() + 8 < 4096) line += (n++ ? ",[0,0]" : "[0,0]");
   line += "]}";
   const ParseResult r = Parse(line);
   ASSERT_TRUE(r.ok) << r.error;
@@ -678,7 +685,7 @@ TEST(EncodeTest, RepliesToParsedRequestsAreJson) {
 }
 
 TEST(EncodeTest, TooLongLineError) {
-  EXPECT_EQ(TooLongLineError(),
+  EXPECT_EQ(TooLongLineError(4096),
             "line is longer than 4096 bytes; at most 4096 allowed (it was discarded up to its "
             "newline)");
 }
@@ -729,9 +736,10 @@ TEST(LineFramerTest, ManyLinesInOneFeed) {
 }
 
 TEST(LineFramerTest, LimitIsExact) {
-  LineFramer framer;
-  EXPECT_EQ(framer.max_line(), kMaxLineBytes);
-  const std::string line4096(kMaxLineBytes, 'x');
+  EXPECT_EQ(LineFramer().max_line(), kDefaultMaxLineBytes);
+  LineFramer framer(4096);
+  EXPECT_EQ(framer.max_line(), 4096u);
+  const std::string line4096(4096, 'x');
   EXPECT_EQ(FeedAll(framer, {line4096 + "\n"}), Events({line4096}));
   // Exactly at the limit while buffered, across feeds.
   EXPECT_EQ(FeedAll(framer, {line4096.substr(0, 1000), line4096.substr(1000), "\n"}),
@@ -770,11 +778,11 @@ TEST(LineFramerTest, OverLongLineWithinOneFeed) {
 TEST(LineFramerTest, OverLongLinesParsedAfterwards) {
   // The server's loop: an over-long line is answered with TooLongLineError,
   // the next one parsed as usual.
-  LineFramer framer;
+  LineFramer framer(4096);
   std::vector<std::string> replies;
   const auto on_event = [&](const LineFramer::Event& e) {
     if (e.kind == LineFramer::Event::kTooLong) {
-      replies.push_back(EncodeError(TooLongLineError(), ""));
+      replies.push_back(EncodeError(TooLongLineError(4096), ""));
       return;
     }
     const ParseResult r = ParseRequest(e.line, kDefaults);
@@ -782,7 +790,7 @@ TEST(LineFramerTest, OverLongLinesParsedAfterwards) {
   };
   framer.Feed(HaltOfLength(5000).substr(0, 4500), on_event);
   framer.Feed(HaltOfLength(5000).substr(4500) + "\n{\"cmd\":\"halt\",\"id\":1}\r\n", on_event);
-  framer.Feed(HaltOfLength(kMaxLineBytes) + "\n", on_event);
+  framer.Feed(HaltOfLength(4096) + "\n", on_event);
   ASSERT_EQ(replies.size(), 3u);
   EXPECT_THAT(replies[0], HasSubstr("line is longer than 4096 bytes"));
   EXPECT_EQ(replies[1], "{\"ok\":true,\"id\":1}\n");

@@ -6,6 +6,7 @@
 // with deadlines (test::WaitFor; the robot is real time), never sleeps for
 // ordering; timing assertions are bounds that hold however loaded the
 // machine is (a shared VM, TSan).
+#include "io/protocol.h"
 #include "io/command_server.h"
 
 #include <gmock/gmock.h>
@@ -200,8 +201,8 @@ TEST(ServerTest, ClientDribblingBytesIsCutOffAtTheLineTimeoutAndDoesNotDelayOthe
 TEST(ServerTest, OverLongLineGetsOneErrorAndTheNextLineIsServed) {
   Robot robot;
   CommandClient c = robot.Connect();
-  c.SendRaw(std::string(5000, 'x') + "\n" + R"({"cmd":"status","id":2})" + "\n");
-  EXPECT_THAT(c.ReadLine(), HasSubstr("line is longer than 4096 bytes"));
+  c.SendRaw(std::string(kDefaultMaxLineBytes + 1000, 'x') + "\n" + R"({"cmd":"status","id":2})" + "\n");
+  EXPECT_THAT(c.ReadLine(), HasSubstr("line is longer than 1048576 bytes"));
   const nlohmann::json r = nlohmann::json::parse(c.ReadLine());
   EXPECT_EQ(r["ok"], true);
   EXPECT_EQ(r["id"], 2);
@@ -410,6 +411,51 @@ TEST(ServerTest, ParsesListenAddresses) {
   EXPECT_THROW(ParseListenAddress("host:99999"), std::invalid_argument);
   EXPECT_THROW(ParseListenAddress("host:12a"), std::invalid_argument);
   EXPECT_THROW(ParseListenAddress("[::1]80"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace diffctl
+
+namespace diffctl {
+namespace {
+
+// A planner's long path fits one line (server.max_line_bytes): 20 000 points
+// of 6 decimals, fitted and profiled on the server's thread, then driven.
+TEST(ServerTest, LongFollowPathLineIsAcceptedAndDriven) {
+  Robot robot;
+  CommandClient c = robot.Connect();
+  std::string line = R"({"cmd":"follow_path","v":0.3,"id":1,"points":[)";
+  char point[64];
+  for (int i = 0; i < 20000; ++i) {  // a 2 m line of 0.1 mm steps with a 1 µm wiggle
+    std::snprintf(point, sizeof point, "%s[%.6f,%.6f]", i > 0 ? "," : "", 0.2 + 1e-4 * i,
+                  1e-6 * (i % 3));
+    line += point;
+  }
+  line += "]}";
+  ASSERT_GT(line.size(), 90u * 4096u);  // ninety of the classic 4096-byte lines
+  const nlohmann::json r = nlohmann::json::parse(c.Request(line));
+  EXPECT_EQ(r["ok"], true) << r.dump();
+  EXPECT_EQ(r["id"], 1);
+  const nlohmann::json s =
+      robot.WaitFor([](const nlohmann::json& st) { return st.value("mode", "") == "path"; }, 10.0);
+  EXPECT_EQ(s.value("mode", ""), "path");
+}
+
+// A path whose curvature caps the speed far below v is driven, and the reply says so.
+TEST(ServerTest, SlowPathIsAcceptedWithAWarning) {
+  Robot robot;
+  CommandClient c = robot.Connect();
+  std::string line = R"({"cmd":"follow_path","v":0.5,"points":[)";
+  char point[64];
+  for (int i = 0; i < 40; ++i) {  // a zigzag of 5 cm teeth
+    std::snprintf(point, sizeof point, "%s[%.3f,%.3f]", i > 0 ? "," : "", 0.05 * i,
+                  0.05 * (i % 2));
+    line += point;
+  }
+  line += "]}";
+  const nlohmann::json r = nlohmann::json::parse(c.Request(line));
+  EXPECT_EQ(r["ok"], true) << r.dump();
+  EXPECT_THAT(r.value("warning", ""), HasSubstr("curvature caps the speed")) << r.dump();
 }
 
 }  // namespace

@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/scenario.h"
+#include "io/protocol.h"
 #include "io/command_client.h"
 #include "io/command_server.h"
 #include "runtime/realtime_node.h"
@@ -167,8 +168,9 @@ TEST(WebServerTest, CommandsOverTheWebSocketMoveTheRobot) {
 TEST(WebServerTest, BadMessagesGetErrorsAndTheConnectionStays) {
   Page page;
   Ws ws(page.port());
-  ws.Send(std::string(5000, ' '));
-  EXPECT_THAT(ws.Reply().value("error", ""), HasSubstr("message is 5000 bytes; at most 4096"));
+  ws.Send(std::string(kDefaultMaxLineBytes + 10, ' '));
+  EXPECT_THAT(ws.Reply().value("error", ""),
+              HasSubstr("message is 1048586 bytes; at most 1048576 allowed (server.max_line_bytes)"));
   ws.Send("{not json");
   EXPECT_THAT(ws.Reply().value("error", ""), HasSubstr("not valid JSON"));
   ws.Send(R"({"cmd":"status"})", /*binary=*/true);
