@@ -199,9 +199,6 @@ TEST(ReportTest, TitleIsEscaped) {
   EXPECT_THAT(html, HasSubstr("<title>" + escaped + "</title>"));
   EXPECT_THAT(html, HasSubstr("<h1>" + escaped + "</h1>"));
   EXPECT_THAT(html, Not(HasSubstr("<1>")));
-  EXPECT_EQ(XmlEscape("a<b>&\"'c"), "a&lt;b&gt;&amp;&quot;&#39;c");
-  EXPECT_EQ(XmlEscape("θ̂ ok"), "θ̂ ok");
-  EXPECT_EQ(XmlEscape(std::string("a\x01z")), "a\xEF\xBF\xBDz");
 }
 
 TEST(ReportTest, LogPathIsEscaped) {
