@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "config/loader_impl.h"
+#include "core/ekf.h"
 
 namespace diffctl::loader_internal {
 namespace {
@@ -57,6 +58,21 @@ void CheckWholeSteps(const LoadState& st, std::string_view period) {
             std::string(period) + " × " + std::string(kRate) + " an integer >= 1, within 1e-6");
 }
 
+// The EKF's history ring, ceil(history_s / period) + 2 entries, is bounded:
+// the replay of a late fix costs one prediction an entry. Computed as the Ekf
+// constructor does, so a config it would refuse never loads.
+void CheckHistoryRing(const LoadState& st) {
+  constexpr std::string_view kHistory = "ekf.history_s";
+  constexpr std::string_view kPeriod = "controller.period";
+  const double entries = std::ceil(Number(st, kHistory) / Number(st, kPeriod)) + 2.0;
+  if (entries <= Ekf::kMaxHistoryEntries) return;
+  const std::string limit = std::to_string(Ekf::kMaxHistoryEntries);
+  FailCross(st, {kHistory, kPeriod},
+            "ekf.history_s / controller.period gives a history ring over " + limit + " entries",
+            Pair(st, kHistory, kPeriod) + ", " + FormatNumber(entries) + " entries",
+            "ceil(ekf.history_s / controller.period) + 2 <= " + limit + " entries");
+}
+
 }  // namespace
 
 // Checks that involve more than one key, on the merged values.
@@ -75,6 +91,7 @@ void CheckCrossKeys(const LoadState& st) {
               Pair(st, "supervisor.period", "controller.period"),
               "supervisor.period >= controller.period [s]");
   }
+  CheckHistoryRing(st);
   const ControllerParams& c = st.scenario.params.controller;
   if (c.theta_min && c.theta_max) {
     for (int i = 0; i < 4; ++i) {

@@ -155,6 +155,11 @@ void ApplyMap(LoadState* st, const YAML::Node& map, const std::string& prefix,
       ApplyMap(st, value_node, path, file, key_line);
       continue;
     }
+    if (const RenamedKey* renamed = FindRenamedKey(path)) {
+      FailPlain(file, key_line,
+                path + " is now " + std::string(renamed->now) + ": rename the key (known keys of " +
+                    prefix + ": " + Join(ChildNames(prefix)) + ")");
+    }
     FailPlain(file, key_line,
               "unknown key '" + path + "' (known keys of " + prefix + ": " +
                   Join(ChildNames(prefix)) + ")");

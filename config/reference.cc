@@ -1,11 +1,13 @@
 #include "config/reference.h"
 
+#include <string>
 #include <string_view>
 #include <vector>
 
 #include "config/scenario.h"
 #include "config/schema.h"
 #include "core/commands.h"
+#include "core/ekf.h"
 
 namespace diffctl {
 namespace {
@@ -77,7 +79,14 @@ After every key is read, checks across keys run on the merged values:
 `controller.theta_min < controller.theta_max` elementwise (when both are
 given), and `controller.period × runtime.physics_rate` and
 `supervisor.period × runtime.physics_rate` must be whole numbers (within
-1e-6): the lockstep simulator steps the plant on an integer grid.
+1e-6): the lockstep simulator steps the plant on an integer grid. The
+EKF's history ring for late camera fixes has
+`ceil(ekf.history_s / controller.period) + 2` entries, at most )";
+
+// The intro goes on after the history ring's bound (Ekf::kMaxHistoryEntries).
+constexpr std::string_view kIntroAfterHistoryBound = R"( (the
+replay of a late fix costs one prediction an entry): a longer history or a
+shorter period is refused at load time.
 
 **Size.** A config or scenario file is at most 16 MiB: a larger one is
 refused before it is read (`<file>: the scenario file is 46.2 MiB; at most 16
@@ -95,6 +104,22 @@ warning `<key> = <value> has no effect under controller.gains: ...`
 unicycle) `plant.mass_scale` and `plant.inertia_scale` other than 1 and the
 events `block_wheel` and `push` are refused: they need `plant.model: dynamic`.
 
+**Renamed keys.** A key that has a new name is refused under its old one,
+in a file or a `--set`, with an error that gives the new name
+(`<file>:<line>: <old.key> is now <new.key>: rename the key`):
+
+)";
+
+// The renamed keys, old → new, from the loader's table.
+std::string RenamedKeysList() {
+  std::string out;
+  for (const RenamedKey& key : RenamedKeys()) {
+    out += "- `" + std::string(key.path) + "` is now `" + std::string(key.now) + "`\n";
+  }
+  return out;
+}
+
+constexpr std::string_view kSectionsHeading = R"(
 ## Config sections
 
 )";
@@ -194,6 +219,10 @@ std::string CommandsTable() {
 std::string RenderConfigReference() {
   const Scenario defaults;
   std::string out(kIntro);
+  out += std::to_string(Ekf::kMaxHistoryEntries);
+  out += kIntroAfterHistoryBound;
+  out += RenamedKeysList();
+  out += kSectionsHeading;
   for (std::string_view section : SectionNames(KeyScope::kConfig)) {
     out += SectionTable(section, defaults);
   }

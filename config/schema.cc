@@ -439,12 +439,12 @@ std::vector<KeySpec> BuildSchema() {
   k.push_back(
       MakeKey(DIFFCTL_FIELD(params.runtime.priorities[2]),
               {"runtime.priorities.vision", "", Closed(1, 99), "priority of the vision task"}));
-  k.push_back(
-      MakeKey(DIFFCTL_FIELD(params.runtime.priorities[3]),
-              {"runtime.priorities.command", "", Closed(1, 99), "priority of the command task"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.priorities[3]),
+                      {"runtime.priorities.script", "", Closed(1, 99),
+                       "priority of the script task (plays a script's commands)"}));
   k.push_back(MakeKey(
       DIFFCTL_FIELD(params.runtime.priorities[4]),
-      {"runtime.priorities.telemetry", "", Closed(1, 99), "priority of the telemetry task"}));
+      {"runtime.priorities.log", "", Closed(1, 99), "priority of the log task (writes the log)"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.runtime.cpu_affinity),
                       {"runtime.cpu_affinity", "", Closed(-1, 1023),
                        "CPU the control task is pinned to; -1: no pinning"}));
@@ -586,6 +586,22 @@ const std::vector<KeySpec>& Schema() {
 
 const KeySpec* FindKey(std::string_view path) {
   for (const KeySpec& key : Schema()) {
+    if (key.path == path) return &key;
+  }
+  return nullptr;
+}
+
+std::span<const RenamedKey> RenamedKeys() {
+  // The real-time node's tasks took the names of what they do.
+  static constexpr RenamedKey kRenamed[] = {
+      {"runtime.priorities.command", "runtime.priorities.script"},
+      {"runtime.priorities.telemetry", "runtime.priorities.log"},
+  };
+  return kRenamed;
+}
+
+const RenamedKey* FindRenamedKey(std::string_view path) {
+  for (const RenamedKey& key : RenamedKeys()) {
     if (key.path == path) return &key;
   }
   return nullptr;

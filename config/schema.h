@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -93,6 +94,19 @@ const std::vector<KeySpec>& Schema();
 
 /// The row of a dotted path, or nullptr.
 const KeySpec* FindKey(std::string_view path);
+
+/// A key that has a new name: `path` is no longer read, `now` is read instead.
+struct RenamedKey {
+  std::string_view path;  // the old name, "runtime.priorities.command"
+  std::string_view now;   // the new name, "runtime.priorities.script"
+};
+
+/// Every renamed key; a file or `--set` that uses an old name is refused
+/// with an error that gives the new one (docs/config.md).
+std::span<const RenamedKey> RenamedKeys();
+
+/// The row of a renamed key's old dotted path, or nullptr.
+const RenamedKey* FindRenamedKey(std::string_view path);
 
 /// The section names of a scope, in schema order ("robot", "motor", ...).
 std::vector<std::string_view> SectionNames(KeyScope scope);

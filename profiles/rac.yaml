@@ -107,8 +107,8 @@ runtime:
     control: 80                           # [-] priority of the control task
     supervisor: 70                        # [-] priority of the supervisor task
     vision: 60                            # [-] priority of the vision task
-    command: 50                           # [-] priority of the command task
-    telemetry: 20                         # [-] priority of the telemetry task
+    script: 50                            # [-] priority of the script task (plays a script's commands)
+    log: 20                               # [-] priority of the log task (writes the log)
   cpu_affinity: -1                        # [-] CPU the control task is pinned to; -1: no pinning
   lock_memory: true                       # [-] mlockall at start
   physics_rate: 1000                      # [Hz] simulator plant step rate

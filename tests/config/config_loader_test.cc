@@ -4,11 +4,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "config/scenario.h"
+#include "config/schema.h"
+#include "core/ekf.h"
 #include "tests/config/test_util.h"
 
 namespace diffctl {
@@ -50,7 +54,7 @@ planner:
   accel: 0.25
   turn_rate: auto
 runtime:
-  priorities: {control: 90, telemetry: 10}
+  priorities: {control: 90, log: 10}
   cpu_affinity: 2
 )",
                                   "profiles/a.yaml");
@@ -67,7 +71,7 @@ runtime:
   ASSERT_TRUE(p.planner.accel_mps2.has_value());
   EXPECT_EQ(*p.planner.accel_mps2, 0.25);
   EXPECT_FALSE(p.planner.turn_rate_radps.has_value());
-  // Priorities in Params order: control, supervisor, vision, command, telemetry.
+  // Priorities in Params order: control, supervisor, vision, script, log.
   EXPECT_EQ(p.runtime.priorities, (std::array<int, 5>{90, 70, 60, 50, 10}));
   EXPECT_EQ(p.runtime.cpu_affinity, 2);
   // Keys not given keep their defaults.
@@ -86,11 +90,26 @@ TEST(ConfigLoader, UnknownKeyAtEachLevel) {
   EXPECT_THAT(
       ConfigErrorOf("runtime:\n  priorities:\n    contrl: 80\n"),
       AllOf(StartsWith("profiles/a.yaml:3: unknown key 'runtime.priorities.contrl'"),
-            HasSubstr("known keys of runtime.priorities: control, supervisor, vision, command, "
-                      "telemetry")));
+            HasSubstr("known keys of runtime.priorities: control, supervisor, vision, script, "
+                      "log)")));
   // Scenario-only sections are unknown in a config.
   EXPECT_THAT(ConfigErrorOf("plant:\n  model: kinematic\n"),
               StartsWith("profiles/a.yaml:1: unknown key 'plant'"));
+}
+
+TEST(ConfigLoader, RenamedPriorityKeysGiveTheirNewName) {
+  // The tasks are control, supervisor, vision, script, log; their old names
+  // are refused with the new one, never read as something else.
+  EXPECT_EQ(ConfigErrorOf("runtime:\n  priorities:\n    control: 80\n    command: 50\n"),
+            "profiles/a.yaml:4: runtime.priorities.command is now runtime.priorities.script: "
+            "rename the key (known keys of runtime.priorities: control, supervisor, vision, "
+            "script, log)");
+  EXPECT_THAT(ConfigErrorOf("runtime: {priorities: {telemetry: 20}}\n"),
+              StartsWith("profiles/a.yaml:1: runtime.priorities.telemetry is now "
+                         "runtime.priorities.log: rename the key"));
+  // The new names set the script and log tasks' priorities.
+  const Params p = LoadConfigText("runtime: {priorities: {script: 45, log: 15}}\n", "a.yaml");
+  EXPECT_EQ(p.runtime.priorities, (std::array<int, 5>{80, 70, 60, 45, 15}));
 }
 
 TEST(ConfigLoader, SectionsAndGroupsMustBeMaps) {
@@ -164,8 +183,8 @@ TEST(ConfigLoader, OutOfRangeAtBothBounds) {
       ConfigErrorOf("runtime:\n  priorities:\n    vision: 100\n"),
       StartsWith("profiles/a.yaml:3: runtime.priorities.vision: out of range (got 100; allowed: "
                  "an integer, 1 <= vision <= 99)"));
-  EXPECT_THAT(ConfigErrorOf("runtime:\n  priorities: {command: 0}\n"),
-              HasSubstr("runtime.priorities.command: out of range (got 0;"));
+  EXPECT_THAT(ConfigErrorOf("runtime:\n  priorities: {script: 0}\n"),
+              HasSubstr("runtime.priorities.script: out of range (got 0;"));
   EXPECT_THAT(ConfigErrorOf("runtime:\n  cpu_affinity: -2\n"),
               HasSubstr("runtime.cpu_affinity: out of range (got -2; allowed: an integer, -1 <= "
                         "cpu_affinity <= 1023)"));
@@ -309,6 +328,52 @@ TEST(ConfigLoader, CrossKeySupervisorNotFasterThanControl) {
       "(got supervisor.period = 0.1, controller.period = 0.2; allowed: supervisor.period >= "
       "controller.period [s])");
   EXPECT_NO_THROW(LoadConfigText("controller: {period: 0.1}\n", "a.yaml"));
+}
+
+TEST(ConfigLoader, CrossKeyHistoryRingWithinTheEkfBound) {
+  // ceil(5 / 0.001) + 2 = 5002 entries > 4096.
+  EXPECT_EQ(
+      ConfigErrorOf("controller:\n  period: 0.001\nekf:\n  history_s: 5\n"),
+      "profiles/a.yaml:4: ekf.history_s: ekf.history_s / controller.period gives a history ring "
+      "over 4096 entries (got ekf.history_s = 5, controller.period = 0.001, 5002 entries; "
+      "allowed: ceil(ekf.history_s / controller.period) + 2 <= 4096 entries)");
+  // The period was set last, so it is blamed.
+  EXPECT_THAT(ConfigErrorOf("ekf: {history_s: 5}\ncontroller:\n  period: 0.001\n"),
+              StartsWith("profiles/a.yaml:3: controller.period: ekf.history_s / controller.period "
+                         "gives a history ring over 4096 entries"));
+  // The longest history at the default period loads.
+  EXPECT_NO_THROW(LoadConfigText("ekf: {history_s: 10}\n", "a.yaml"));
+}
+
+TEST(ConfigLoader, HistoryRingBoundAgreesWithTheEkf) {
+  // Around the bound (4094 periods of history), the loader refuses exactly
+  // the configs whose Ekf would throw, and the loaded ones construct.
+  const EkfParams ekf;
+  const DriveGeometry geometry = Params{}.robot.geometry();
+  int refused = 0;
+  for (const double history_s : {4.0, 4.093, 4.094, 4.0940001, 4.095, 4.5}) {
+    const std::string text =
+        "controller: {period: 0.001}\nekf: {history_s: " + FormatNumber(history_s) + "}\n";
+    EkfParams p = ekf;
+    p.history_s = history_s;
+    bool ekf_throws = false;
+    try {
+      Ekf(p, geometry, 0.001);
+    } catch (const std::invalid_argument&) {
+      ekf_throws = true;
+    }
+    bool loader_refuses = false;
+    try {
+      LoadConfigText(text, "a.yaml");
+    } catch (const ConfigError&) {
+      loader_refuses = true;
+    }
+    EXPECT_EQ(loader_refuses, ekf_throws) << "history_s = " << history_s;
+    refused += loader_refuses ? 1 : 0;
+  }
+  // 4.094 s is exactly 4096 entries, the longest that loads: three refused.
+  EXPECT_EQ(refused, 3);
+  EXPECT_NO_THROW(LoadConfigText("controller: {period: 0.001}\nekf: {history_s: 4.094}\n", "a"));
 }
 
 TEST(ConfigLoader, CrossKeyThetaBounds) {

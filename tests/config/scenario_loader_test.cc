@@ -224,6 +224,35 @@ TEST(ScenarioLoader, SetOverridesGoOverTheFileAndAreChecked) {
               StartsWith("--set controller.adaptive=maybe: controller.adaptive: expected true or false"));
 }
 
+TEST(ScenarioLoader, RenamedKeysAreRefusedInOverridesAndSets) {
+  // A scenario's override and a --set are read like the config: an old name
+  // gives the new one.
+  EXPECT_THAT(ScenarioErrorOf("runtime:\n  priorities: {command: 50}\n"),
+              StartsWith("scenarios/x.yaml:2: runtime.priorities.command is now "
+                         "runtime.priorities.script: rename the key"));
+  auto error = [](const std::vector<std::string>& sets) {
+    return ErrorOf([&] { LoadScenarioText("duration: 1\n", kName, "scenarios", sets); });
+  };
+  EXPECT_THAT(error({"runtime.priorities.telemetry=20"}),
+              StartsWith("--set runtime.priorities.telemetry=20: runtime.priorities.telemetry is "
+                         "now runtime.priorities.log: rename the key"));
+  const std::vector<std::string> log = {"runtime.priorities.log=9"};
+  EXPECT_EQ(LoadScenarioText("duration: 1\n", kName, "scenarios", log).params.runtime.priorities[4],
+            9);
+}
+
+TEST(ScenarioLoader, HistoryRingBoundIsCheckedOnTheMergedValues) {
+  // A short period from the file and a long history from the command line.
+  const std::vector<std::string> history = {"ekf.history_s=5"};
+  EXPECT_THAT(
+      ErrorOf(
+          [&] { LoadScenarioText("controller: {period: 0.001}\n", kName, "scenarios", history); }),
+      AllOf(StartsWith("--set ekf.history_s=5"),
+            HasSubstr("ekf.history_s: ekf.history_s / controller.period gives a history ring over "
+                      "4096 entries (got ekf.history_s = 5, controller.period = 0.001, 5002 "
+                      "entries;")));
+}
+
 TEST(ScenarioLoader, SetReplacesTopLevelKeys) {
   const std::string text =
       "duration: 10\nseed: 3\ncommands:\n  - {t: 0, cmd: halt}\n"
