@@ -83,22 +83,35 @@ double ControlCycle::HoldIntegral(const CycleRecord& r, bool reference_stationar
 
 const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   ++counters_.cycles;
-  CycleRecord& r = record_;
-  r = CycleRecord{};
-  r.t_s = in.t_s;
+  record_ = CycleRecord{};
+  record_.t_s = in.t_s;
   if (!started_) Start({}, in.encoders);
-
-  // Steps 1–2: encoder counts → wheel distances over the measured interval.
-  bool ok = std::isfinite(in.t_s) && std::isfinite(in.encoders.t_s);
-  WheelMotion motion;
-  if (ok) {
-    motion = reader_.Update(in.encoders);
-    ok = motion.dt_s >= 0.0;
+  const Estimated e = Estimate(in);
+  TakeCommands(in, e.pose);  // even on a bad estimate: halt and the commands are never lost
+  if (!e.ok) {
+    DropCycle(in);
+    return record_;
   }
-  // Step 3: EKF predict with the odometry, then correct with every fix that
-  // arrived (latency-compensated, gated); no fix: bypass, odometry alone.
-  if (ok) {
-    ekf_.Predict(in.encoders.t_s, motion.distance_m);
+  Track(in, e.pose);
+  Actuate(in, e);
+  record_.mode = planner_.mode();
+  record_.halt_reason = planner_.halt_reason();
+  return record_;
+}
+
+// Steps 2–3: encoder counts → wheel distances over the measured interval;
+// EKF predict with the odometry, then correct with every fix that arrived
+// (latency-compensated, gated); no fix: bypass, odometry alone.
+ControlCycle::Estimated ControlCycle::Estimate(const CycleInput& in) {
+  CycleRecord& r = record_;
+  Estimated e;
+  e.ok = std::isfinite(in.t_s) && std::isfinite(in.encoders.t_s);
+  if (e.ok) {
+    e.motion = reader_.Update(in.encoders);
+    e.ok = e.motion.dt_s >= 0.0;
+  }
+  if (e.ok) {
+    ekf_.Predict(in.encoders.t_s, e.motion.distance_m);
     for (const PoseFix& fix : in.fixes) {
       const FixOutcome outcome = ekf_.FuseDeferred(fix);
       if (outcome == FixOutcome::kAccepted || outcome == FixOutcome::kRejected) {
@@ -114,10 +127,23 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
     ekf_.Settle();  // one replay of the later ticks for all of this cycle's fixes
   }
   const Pose2 filtered = in.pose_override != nullptr ? *in.pose_override : ekf_.pose();
-  ok = ok && IsFinite(filtered);
-  const Pose2 estimate = ok ? filtered : last_estimate_;
+  e.ok = e.ok && IsFinite(filtered);
+  e.pose = e.ok ? filtered : last_estimate_;
+  r.estimate = e.pose;
+  if (!e.ok) return e;
+  last_estimate_ = e.pose;
+  const Eigen::Matrix3d p = ekf_.pose_covariance();
+  r.covariance = {p(0, 0), p(0, 1), p(0, 2), p(1, 1), p(1, 2), p(2, 2)};
+  r.has_covariance = true;
+  r.bias = ekf_.bias();
+  r.has_bias = params_.ekf.model == EkfModel::kBias;
+  r.measured = e.motion.twist;
+  return e;
+}
 
-  // halt first, whatever else is queued; then the commands in order.
+// Halt first, whatever else is queued; then the commands in order, the
+// watchdog, and the supervisor's decision on the current target.
+void ControlCycle::TakeCommands(const CycleInput& in, const Pose2& estimate) {
   if (in.halt) {
     planner_.Halt(estimate, in.halt_reason);
     lease_active_ = false;
@@ -141,49 +167,64 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
       planner_.OnArrival(in.supervisor->index, estimate, in.t_s);
     }
   }
+}
 
-  r.estimate = estimate;
-  if (!ok) {
-    // Unusable time or estimate: stop (v_c = ω_c = 0), say so, and restart
-    // the filter from the last good estimate so the next cycle is clean.
-    ++counters_.nonfinite_warnings;
-    r.fault = true;
-    r.mode = planner_.mode();
-    r.halt_reason = planner_.halt_reason();
-    ekf_.Reset(last_estimate_,
-               std::isfinite(in.encoders.t_s) ? in.encoders.t_s : ekf_.last_time_s());
-    if (std::isfinite(in.encoders.t_s)) reader_.Reset(in.encoders);
-    return r;
-  }
-  last_estimate_ = estimate;
-  const Eigen::Matrix3d p = ekf_.pose_covariance();
-  r.covariance = {p(0, 0), p(0, 1), p(0, 2), p(1, 1), p(1, 2), p(2, 2)};
-  r.has_covariance = true;
-  r.bias = ekf_.bias();
-  r.has_bias = params_.ekf.model == EkfModel::kBias;
-  r.measured = motion.twist;
+// Unusable time or estimate: stop (v_c = ω_c = 0), say so, and restart the
+// filter from the last good estimate so the next cycle is clean.
+void ControlCycle::DropCycle(const CycleInput& in) {
+  ++counters_.nonfinite_warnings;
+  record_.fault = true;
+  record_.mode = planner_.mode();
+  record_.halt_reason = planner_.halt_reason();
+  ekf_.Reset(last_estimate_, std::isfinite(in.encoders.t_s) ? in.encoders.t_s : ekf_.last_time_s());
+  if (std::isfinite(in.encoders.t_s)) reader_.Reset(in.encoders);
+}
 
-  // Step 4: the planner's reference; step 5: pose error and the law.
+// Step 4: the planner's reference; step 5: pose error, the law and its clamps.
+void ControlCycle::Track(const CycleInput& in, const Pose2& estimate) {
+  CycleRecord& r = record_;
   r.reference = planner_.Step(in.t_s, estimate);
-  const bool reference_stationary = r.reference.twist.v == 0.0 && r.reference.twist.w == 0.0 &&
-                                    r.reference.accel.v == 0.0 && r.reference.accel.w == 0.0;
-  if (r.reference.track) {
-    r.error = ComputePoseError(estimate, r.reference.pose);
-    gains_ = GainsAt(design_.schedule, r.reference.twist.v);  // scheduled with v_r
-    gains_.lookahead_m = params_.controller.lookahead_m;
-    gains_.lookahead_time_s = params_.controller.lookahead_time_s;
-    Twist2 raw = TrackingLaw(params_.controller.law, gains_, r.error, r.reference.twist);
-    raw.v += HoldIntegral(r, reference_stationary);
-    const LimitedTwist limited = LimitTwist(params_.limits, geometry_, raw);
-    r.desired = limited.twist;
-    r.clamped = limited.clamped;
-    r.wheel_saturated = limited.wheel_saturated;
-    if (limited.clamped || limited.wheel_saturated) ++counters_.saturated_cycles;
-    planner_.Observe(r.error, estimate);
+  reference_stationary_ = r.reference.twist.v == 0.0 && r.reference.twist.w == 0.0 &&
+                          r.reference.accel.v == 0.0 && r.reference.accel.w == 0.0;
+  if (!r.reference.track) return;
+  r.error = ComputePoseError(estimate, r.reference.pose);
+  gains_ = GainsAt(design_.schedule, r.reference.twist.v);  // scheduled with v_r
+  gains_.lookahead_m = params_.controller.lookahead_m;
+  gains_.lookahead_time_s = params_.controller.lookahead_time_s;
+  Twist2 raw = TrackingLaw(params_.controller.law, gains_, r.error, r.reference.twist);
+  raw.v += HoldIntegral(r, reference_stationary_);
+  const LimitedTwist limited = LimitTwist(params_.limits, geometry_, raw);
+  r.desired = limited.twist;
+  r.clamped = limited.clamped;
+  r.wheel_saturated = limited.wheel_saturated;
+  if (limited.clamped || limited.wheel_saturated) ++counters_.saturated_cycles;
+  planner_.Observe(r.error, estimate);
+}
+
+// The encoders' speeds with the filter's calibration (docs/math.md §7.1: true
+// d_j = (1 + a_j) d_j, L_true = L/(1 + g)): with a wheel a little off, the
+// nominal geometry reads a turn rate the robot does not have, and the outer
+// law pays it with a standing lateral error ω_bias/(K_y v_r).
+Twist2 ControlCycle::EncoderSpeeds(const CycleInput& in, const WheelMotion& motion) const {
+  // Given the true pose (a test harness), the geometry stays nominal: the
+  // filter's calibration is not the truth.
+  if (!params_.controller.calibrated_speeds || params_.ekf.model != EkfModel::kBias ||
+      in.pose_override != nullptr || !(motion.dt_s > 0.0)) {
+    return motion.twist;
   }
-  // Steps 6–7: the MRAC turns (v_d, ω_d) into F and M, wheel torques and
-  // clamped duties (docs/math.md §4, §5, §10 P3–P7). Adaptation freezes on
-  // saturated cycles, during halt and while the reference is at rest.
+  const std::array<double, 3>& b = record_.bias;
+  const double d_l = (1.0 + b[0]) * motion.distance_m.left;
+  const double d_r = (1.0 + b[1]) * motion.distance_m.right;
+  return {0.5 * (d_l + d_r) / motion.dt_s,
+          (1.0 + b[2]) * (d_r - d_l) / (geometry_.track_width_m * motion.dt_s)};
+}
+
+// Steps 6–7: the MRAC turns (v_d, ω_d) into F and M, wheel torques and
+// clamped duties (docs/math.md §4, §5, §10 P3–P7). Adaptation freezes on
+// saturated cycles, during halt and while the reference is at rest.
+void ControlCycle::Actuate(const CycleInput& in, const Estimated& e) {
+  CycleRecord& r = record_;
+  const WheelMotion& motion = e.motion;
   const bool halted = !r.reference.track;
   MracInput mi;
   mi.v_c = r.desired.v;
@@ -195,25 +236,11 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
   mi.a_ref = halted ? 0.0 : 0.5 * (r.reference.accel.v + prev_accel_.v);
   mi.alpha_ref = halted ? 0.0 : 0.5 * (r.reference.accel.w + prev_accel_.w);
   prev_accel_ = halted ? Twist2{} : r.reference.accel;
-  // The encoders' speeds with the filter's calibration (docs/math.md §7.1: true
-  // d_j = (1 + a_j) d_j, L_true = L/(1 + g)): with a wheel a little off, the
-  // nominal geometry reads a turn rate the robot does not have, and the
-  // outer law pays it with a standing lateral error ω_bias/(K_y v_r).
-  Twist2 speeds = motion.twist;
-  // Given the true pose (a test harness), the geometry stays nominal: the
-  // filter's calibration is not the truth.
-  if (params_.controller.calibrated_speeds && params_.ekf.model == EkfModel::kBias &&
-      in.pose_override == nullptr && motion.dt_s > 0.0) {
-    const std::array<double, 3> b = r.bias;
-    const double d_l = (1.0 + b[0]) * motion.distance_m.left;
-    const double d_r = (1.0 + b[1]) * motion.distance_m.right;
-    speeds = {0.5 * (d_l + d_r) / motion.dt_s,
-              (1.0 + b[2]) * (d_r - d_l) / (geometry_.track_width_m * motion.dt_s)};
-  }
+  const Twist2 speeds = EncoderSpeeds(in, motion);
   mi.v_enc = speeds.v;
   mi.w_enc = speeds.w;
   mi.halted = halted;
-  mi.reference_stationary = reference_stationary;
+  mi.reference_stationary = reference_stationary_;
   mi.last_cycle_saturated = mrac_.saturated_prev;
   const MracOutput mo = MracStep(mrac_params_, &mrac_, mi);
   r.theta = mrac_.theta_hat;
@@ -234,24 +261,23 @@ const CycleRecord& ControlCycle::Step(const CycleInput& in) {
     r.duty_pct = {};
     ResetMrac(mrac_params_, &mrac_, 0.0, 0.0);
   }
-
   const bool finite = mo.status == MracStatus::kOk && IsFinite(r.desired) && IsFinite(r.reference.pose) &&
                       IsFinite(r.reference.twist) && std::isfinite(r.error.x) &&
                       std::isfinite(r.error.y) && std::isfinite(r.error.h);
-  if (!finite) {
-    // The planner's state is not to be trusted: halt resets it.
-    ++counters_.nonfinite_warnings;
-    r.fault = true;
-    r.desired = {};
-    r.torque_Nm = {};
-    r.duty_pct = {};
-    planner_.Halt(estimate, HaltReason::kFault);
-    lease_active_ = false;
-    ResetMrac(mrac_params_, &mrac_, motion.twist.v, motion.twist.w);
-  }
-  r.mode = planner_.mode();
-  r.halt_reason = planner_.halt_reason();
-  return r;
+  if (!finite) Fault(e.pose, motion.twist);
+}
+
+// The planner's state is not to be trusted after a non-finite value: halt
+// resets it, and the MRAC restarts from the measured speeds.
+void ControlCycle::Fault(const Pose2& estimate, const Twist2& measured) {
+  ++counters_.nonfinite_warnings;
+  record_.fault = true;
+  record_.desired = {};
+  record_.torque_Nm = {};
+  record_.duty_pct = {};
+  planner_.Halt(estimate, HaltReason::kFault);
+  lease_active_ = false;
+  ResetMrac(mrac_params_, &mrac_, measured.v, measured.w);
 }
 
 SupervisorInput ControlCycle::supervisor_input() const {

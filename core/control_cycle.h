@@ -93,7 +93,8 @@ class ControlCycle {
 
   /// One cycle: steps 2–7 of docs/architecture.md §2, in that order (the
   /// host does step 1, Drive::Read, step 8, Drive::Write, and step 9, passing
-  /// the returned record on). Never allocates, never throws. A non-finite value anywhere makes the output
+  /// the returned record on): Estimate, TakeCommands, Track, Actuate. Never
+  /// allocates, never throws. A non-finite value anywhere makes the output
   /// zero, counts a warning, and the next cycle starts clean.
   const CycleRecord& Step(const CycleInput& in);
 
@@ -113,6 +114,29 @@ class ControlCycle {
   const MracParams& mrac_params() const { return mrac_params_; }
 
  private:
+  // What Estimate hands the later steps of the cycle.
+  struct Estimated {
+    WheelMotion motion;  // the encoders' interval
+    Pose2 pose;          // what the controller uses: the last good estimate when !ok
+    bool ok = false;     // time, interval and estimate usable
+  };
+
+  // The steps of Step, in order.
+  // Encoders → odometry → EKF predict and fuse; records the estimate.
+  Estimated Estimate(const CycleInput& in);
+  // Halt, the queued commands, the watchdog, then the supervisor's decision.
+  void TakeCommands(const CycleInput& in, const Pose2& estimate);
+  // An unusable time or estimate: zero output, and the filter restarted.
+  void DropCycle(const CycleInput& in);
+  // Planner step, pose error, tracking law and clamps into (v_d, ω_d).
+  void Track(const CycleInput& in, const Pose2& estimate);
+  // MRAC and duty map into torques and duties; a non-finite result faults.
+  void Actuate(const CycleInput& in, const Estimated& e);
+
+  // The encoders' (v, ω) the MRAC follows, with the filter's calibration when asked.
+  Twist2 EncoderSpeeds(const CycleInput& in, const WheelMotion& motion) const;
+  // Zero output and a reset planner after a non-finite value in Track or Actuate.
+  void Fault(const Pose2& estimate, const Twist2& measured);
   // The v_c the hold integral adds this cycle (controller.hold_integral).
   double HoldIntegral(const CycleRecord& r, bool reference_stationary);
   void ApplyCommand(const Command& command, const Pose2& estimate, double t_s);
@@ -132,6 +156,7 @@ class ControlCycle {
   Message last_rejection_;
   Pose2 last_estimate_;
   Twist2 prev_accel_;
+  bool reference_stationary_ = false;  // this cycle's reference is at rest (set by Track)
   double hold_integral_m_s_ = 0.0;  // ∫ x_e dt in hold [m·s] (controller.hold_integral)
   // The command watchdog: a watched velocity command holds until lease_until_.
   bool lease_active_ = false;
