@@ -130,24 +130,34 @@ GainSearchResult SearchGains(const Scenario& scenario, const GainSearchOptions& 
   };
 
   const double w0 = result.auto_omega_n;
-  const std::vector<double> zetas{0.7, 0.8, 0.9, 1.0, 1.1, 1.25, 1.4};
+  const std::vector<double> zetas{kSearchZetaLo, 0.8, 0.9, 1.0, 1.1, 1.25, kSearchZetaHi};
   std::vector<std::pair<double, double>> coarse;
   for (int i = 0; i < 9; ++i) {
-    for (double z : zetas) coarse.emplace_back(w0 * (0.5 + 0.125 * i), z);
+    for (double z : zetas) coarse.emplace_back(w0 * (kSearchOmegaLo + 0.125 * i), z);
   }
   total = static_cast<int>(coarse.size() + 8) * seeds;
   evaluate(coarse);
   const auto best = *std::min_element(
       result.ranked.begin(), result.ranked.end(),
       [](const GainCandidate& a, const GainCandidate& b) { return a.cost < b.cost; });
+  // The refinement stays on the grid: a best on its edge is refined along the
+  // edge, and a point clamped onto one already run is not run again.
   std::vector<std::pair<double, double>> fine;
   for (int dw = -1; dw <= 1; ++dw) {
     for (int dz = -1; dz <= 1; ++dz) {
-      if (dw == 0 && dz == 0) continue;
-      fine.emplace_back(best.omega_n + 0.0625 * w0 * dw, std::max(0.3, best.zeta + 0.05 * dz));
+      const std::pair<double, double> point{
+          std::clamp(best.omega_n + 0.0625 * w0 * dw, kSearchOmegaLo * w0, kSearchOmegaHi * w0),
+          std::clamp(best.zeta + 0.05 * dz, kSearchZetaLo, kSearchZetaHi)};
+      const auto same = [&](const auto& c) {
+        return c.first == point.first && c.second == point.second;
+      };
+      const bool run = std::any_of(coarse.begin(), coarse.end(), same) ||
+                       std::any_of(fine.begin(), fine.end(), same);
+      if (!run) fine.push_back(point);
     }
   }
-  evaluate(fine);
+  total = static_cast<int>(coarse.size() + fine.size()) * seeds;
+  if (!fine.empty()) evaluate(fine);
   std::stable_sort(result.ranked.begin(), result.ranked.end(),
                    [](const GainCandidate& a, const GainCandidate& b) { return a.cost < b.cost; });
   return result;

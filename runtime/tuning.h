@@ -54,11 +54,17 @@ struct GainSearchResult {
   std::vector<GainCandidate> ranked;  // every candidate, best first
 };
 
+/// The search's grid: ω_n over [kSearchOmegaLo, kSearchOmegaHi] × the design's ω_n,
+/// ζ over [kSearchZetaLo, kSearchZetaHi]. Every candidate lies inside it.
+inline constexpr double kSearchOmegaLo = 0.5, kSearchOmegaHi = 1.5;
+inline constexpr double kSearchZetaLo = 0.7, kSearchZetaHi = 1.4;
+
 /// Bounded search: ω_n over [0.5, 1.5] × the design's ω_n (9 values) and
 /// ζ over {0.7, 0.8, 0.9, 1.0, 1.1, 1.25, 1.4}, then a 3 × 3 refinement
-/// around the best at half the spacing; each candidate is the scenario with
-/// controller.gains: bandwidth and that ω_n, ζ (K_x as configured or auto),
-/// run for every seed. A run that aborts or faults costs +inf.
+/// around the best at half the spacing, clamped to the grid (points clamped
+/// onto one already run are left out, so up to 8 more); each candidate is the
+/// scenario with controller.gains: bandwidth and that ω_n, ζ (K_x as
+/// configured or auto), run for every seed. A run that aborts or faults costs +inf.
 GainSearchResult SearchGains(const Scenario& scenario, const GainSearchOptions& options);
 
 }  // namespace diffctl
