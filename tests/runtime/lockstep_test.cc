@@ -11,6 +11,10 @@
 
 #include <gtest/gtest.h>
 
+#include "core/ekf.h"
+#include "core/supervisor.h"
+#include "runtime/run_metrics.h"
+
 namespace diffctl {
 namespace {
 
@@ -115,6 +119,57 @@ TEST(LockstepTest, ProgressHookMayStopTheRun) {
     if (sim_s > 1.0) throw std::runtime_error("stop");
   };
   EXPECT_THROW(RunLockstep(s, nullptr, options), std::runtime_error);
+}
+
+// The run's metrics, cycle by cycle against a given truth.
+TEST(RunMetricsTest, CrossTrackIsLeftOfTheReferenceAndBlackoutsCountTheirOwnWindow) {
+  Scenario s = MakeScenario(10.0);
+  EventSpec blackout;
+  blackout.type = EventType::kVisionBlackout;
+  blackout.t_s = 2.0;
+  blackout.duration_s = 1.0;  // the window is [2, 3.1) s
+  s.events.push_back(blackout);
+  RunMetrics metrics(s);
+  Ekf ekf(s.params.ekf, s.params.robot.geometry(), s.params.controller.period_s);
+  ekf.Reset({0.0, 0.0, 0.0}, 0.0);  // the estimate stays at the origin
+
+  CycleRecord r;
+  r.reference.kind = ReferenceKind::kLine;
+  r.reference.track = true;
+  r.reference.pose = {0.0, 0.0, 0.0};
+  r.error = {0.1, -0.2, 0.3};
+  r.fixes_fused = 2;
+  r.fixes_rejected = 1;
+  // Left of a line along +x is +y; of a line along +y it is −x.
+  EXPECT_DOUBLE_EQ(metrics.OnCycle(1.0, r, ekf, {0.0, 0.1, 0.0}), 0.1);
+  r.reference.pose = {0.0, 0.0, kPi / 2};
+  EXPECT_NEAR(metrics.OnCycle(1.5, r, ekf, {0.2, 0.0, 0.0}), -0.2, 1e-12);
+  // A path reference with no fitted path measured: no sample; estimate errors still count.
+  r.reference.kind = ReferenceKind::kPath;
+  metrics.SetPath(nullptr);
+  EXPECT_TRUE(std::isnan(metrics.OnCycle(3.05, r, ekf, {0.3, 0.4, 0.0})));  // |e| 0.5, in the window
+  EXPECT_TRUE(std::isnan(metrics.OnCycle(3.1, r, ekf, {0.6, 0.8, 0.0})));   // |e| 1.0, after it
+  metrics.OnDrive({-70.0, 40.0}, nullptr);
+  metrics.OnRejection("refused");
+  for (int i = 0; i < 3; ++i) metrics.CountPhysicsStep();
+
+  const ControlCycle cycle(s.params);
+  const Supervisor supervisor(s.params.supervisor);
+  const RunSummary out = metrics.Summarize(cycle, supervisor, {}, {}, 2.0, 10.0);
+  EXPECT_EQ(out.cross_track_samples, 2);
+  EXPECT_NEAR(out.max_cross_track_m, 0.2, 1e-12);
+  EXPECT_NEAR(out.rms_cross_track_m, std::sqrt((0.01 + 0.04) / 2), 1e-12);
+  EXPECT_NEAR(out.rms_error_y_m, 0.2, 1e-12);  // every cycle tracked
+  EXPECT_DOUBLE_EQ(out.ekf_max_error_blackout_m, 0.5);
+  EXPECT_DOUBLE_EQ(out.ekf_max_error_xy_m, 1.0);
+  EXPECT_EQ(out.vision_accepted, 8);
+  EXPECT_EQ(out.vision_rejected, 4);
+  EXPECT_DOUBLE_EQ(out.max_abs_duty_pct, 70.0);
+  ASSERT_EQ(out.rejections.size(), 1u);
+  EXPECT_EQ(out.rejections[0], "refused");
+  EXPECT_EQ(out.physics_steps, 3);
+  EXPECT_DOUBLE_EQ(out.realtime_factor, 5.0);
+  EXPECT_FALSE(out.gain_design.empty());
 }
 
 }  // namespace
