@@ -51,7 +51,8 @@ class SimWorld {
   const Pose2& true_pose() const { return dynamic_ ? dynamic_plant_->pose() : kinematic_.pose(); }
   /// The encoders' reading of the true wheels, stamped `t_s`.
   EncoderReading ReadEncoders(double t_s) const {
-    return {encoders_.Count(dynamic_ ? dynamic_plant_->wheel_angle_rad() : kinematic_.wheel_angle_rad()),
+    return {encoders_.Count(dynamic_ ? dynamic_plant_->wheel_angle_rad()
+                                     : kinematic_.wheel_angle_rad()),
             t_s};
   }
   /// The dynamic plant, null when the plant is kinematic.
@@ -67,7 +68,9 @@ class SimWorld {
   void PollFixes(double t_s, std::vector<PoseFix>* fixes) {
     fixes->clear();
     PoseFix fix;
-    while (fixes->size() < fixes->capacity() && camera_source_.Poll(t_s, &fix)) fixes->push_back(fix);
+    while (fixes->size() < fixes->capacity() && camera_source_.Poll(t_s, &fix)) {
+      fixes->push_back(fix);
+    }
   }
   /// The cycle's output: the duties to the motors, or (v_d, ω_d) to the unicycle.
   void Drive(const CycleRecord& r) {
@@ -111,7 +114,8 @@ class SimWorld {
 class CommandFeed {
  public:
   explicit CommandFeed(const Scenario& scenario)
-      : scenario_(scenario), plans_(scenario.params, HasPaths(scenario) ? scenario.params.planner.path_slots : 1) {
+      : scenario_(scenario),
+        plans_(scenario.params, HasPaths(scenario) ? scenario.params.planner.path_slots : 1) {
     commands_.reserve(scenario.commands.size());
     for (const TimedCommand& c : scenario.commands) commands_.push_back(c.command);
   }
@@ -120,7 +124,9 @@ class CommandFeed {
   /// cross-track metric follows each follow_path prepared.
   std::span<const Command> Due(double t_s, RunMetrics* metrics) {
     const std::size_t first = next_;
-    while (next_ < scenario_.commands.size() && scenario_.commands[next_].t_s <= t_s + 1e-12) ++next_;
+    while (next_ < scenario_.commands.size() && scenario_.commands[next_].t_s <= t_s + 1e-12) {
+      ++next_;
+    }
     for (std::size_t k = first; k < next_; ++k) {
       Command& c = commands_[k];
       if (c.type != CommandType::kFollowPath) continue;
@@ -139,9 +145,9 @@ class CommandFeed {
 
  private:
   static bool HasPaths(const Scenario& scenario) {
-    return std::any_of(scenario.commands.begin(), scenario.commands.end(), [](const TimedCommand& c) {
-      return c.command.type == CommandType::kFollowPath;
-    });
+    return std::any_of(
+        scenario.commands.begin(), scenario.commands.end(),
+        [](const TimedCommand& c) { return c.command.type == CommandType::kFollowPath; });
   }
 
   const Scenario& scenario_;

@@ -19,7 +19,8 @@ int MaxPathSamples(const Scenario& scenario) {
                             c.command.points[i].y_m - c.command.points[i - 1].y_m);
     }
     // The fitted path is at most a little longer than its chords.
-    max_samples = std::max(max_samples, static_cast<int>(std::ceil(1.5 * chord_m / RunMetrics::kPathSpacing_m)) + 2);
+    max_samples = std::max(
+        max_samples, static_cast<int>(std::ceil(1.5 * chord_m / RunMetrics::kPathSpacing_m)) + 2);
   }
   return max_samples;
 }
@@ -35,7 +36,9 @@ RunMetrics::RunMetrics(const Scenario& scenario)
       polyline_(max_samples_),
       samples_(static_cast<std::size_t>(max_samples_)) {
   for (const EventSpec& e : scenario.events) {
-    if (e.type == EventType::kVisionBlackout) blackouts_.emplace_back(e.t_s, e.t_s + e.duration_s + 0.1);
+    if (e.type == EventType::kVisionBlackout) {
+      blackouts_.emplace_back(e.t_s, e.t_s + e.duration_s + 0.1);
+    }
   }
 }
 
@@ -43,7 +46,8 @@ void RunMetrics::SetPath(const PathSpline* path) {
   on_polyline_ = false;
   if (path == nullptr) return;
   const double length = path->length_m();
-  const int n = std::clamp(static_cast<int>(std::ceil(length / kPathSpacing_m)) + 1, 2, max_samples_);
+  const int n =
+      std::clamp(static_cast<int>(std::ceil(length / kPathSpacing_m)) + 1, 2, max_samples_);
   int hint = 0;
   for (int i = 0; i < n; ++i) {
     const Pose2 q = path->Evaluate(length * i / (n - 1), &hint).pose;
@@ -132,7 +136,8 @@ RunSummary RunMetrics::Summarize(const ControlCycle& cycle, const Supervisor& su
   summary.final_bias = ekf.bias();
   const Eigen::Matrix3d p_end = ekf.pose_covariance();
   summary.final_position_sigma_m = std::sqrt(p_end(0, 0) + p_end(1, 1));
-  for (int i = 0; i < 3; ++i) summary.final_bias_sigma[i] = std::sqrt(ekf.covariance()(3 + i, 3 + i));
+  for (int i = 0; i < 3; ++i)
+    summary.final_bias_sigma[i] = std::sqrt(ekf.covariance()(3 + i, 3 + i));
   summary.vision_reinitialized = ekf.counters().reinitialized;
   summary.camera_captured = camera.captured;
   summary.camera_dropped = camera.dropped;
