@@ -195,8 +195,8 @@ int RunRealtime(const RunOptions& o) {
   PrintTiming("supervisor", sum.supervisor);
   PrintTiming("physics", sum.physics);
   PrintTiming("vision", sum.vision);
-  PrintTiming("command", sum.script);
-  PrintTiming("telemetry", sum.log);
+  PrintTiming("script", sum.script);
+  PrintTiming("log", sum.log);
   if (sum.command_latency.count() > 0) {
     const Histogram& h = sum.command_latency;
     fmt::print("command to motors: {} commands, min {:.1f} / mean {:.1f} / p99 {:.1f} / max {:.1f} ms "
@@ -253,8 +253,8 @@ int RunRealtime(const RunOptions& o) {
                    {"supervisor", TaskStatsToJson(sum.supervisor)},
                    {"physics", TaskStatsToJson(sum.physics)},
                    {"vision", TaskStatsToJson(sum.vision)},
-                   {"command", TaskStatsToJson(sum.script)},
-                   {"telemetry", TaskStatsToJson(sum.log)}};
+                   {"script", TaskStatsToJson(sum.script)},
+                   {"log", TaskStatsToJson(sum.log)}};
     WriteSummaryFile(summary_path, j);
   }
   return 0;

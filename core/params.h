@@ -144,7 +144,7 @@ enum class OverrunPolicy { kWarn, kHalt };
 struct RuntimeParams {
   SchedulingPolicy policy = SchedulingPolicy::kFifo;
   std::array<int, 5> priorities{80, 70, 60, 50,
-                                20};  // control, supervisor, vision, command, telemetry
+                                20};  // control, supervisor, vision, script, log
   int cpu_affinity = -1;              // -1: no pinning
   bool lock_memory = true;
   double physics_rate_hz = 1000;  // simulator plant step rate

@@ -18,6 +18,7 @@ some of them):
     bench_cyclictest.txt             cyclictest -q -h N output (histogram)
     bench_command_latency.json       tools/command_latency.sh's 4th argument
     bench_telemetry.json             tools/telemetry_bench.py --json
+    bench_path_flood_N.json          tools/path_flood.py --points N --json
     bench_tune.txt                   diffctl tune --scenario output (text)
 
 and writes ROOT/bench/results.json (or --out) with `machine`, `compiler`,
@@ -329,6 +330,25 @@ def collect_telemetry(path, figs):
     figs.used(path, os.path.dirname(path))
 
 
+def collect_path_flood(path, figs):
+    d = load_json(path)
+    if not isinstance(d, dict) or "flood" not in d or "idle" not in d:
+        raise InputError(f"{path}: not tools/path_flood.py --json output (no idle/flood)")
+    n = d.get("points", "?")
+    idle, flood = d["idle"], d["flood"]
+    for run, r in (("idle", idle), ("flood", flood)):
+        for key in ("exec_p99_us", "exec_max_us"):
+            target = None
+            if run == "flood" and key == "exec_p99_us" and is_number(idle.get("exec_p99_us")):
+                target = 2.0 * idle["exec_p99_us"] + 20.0  # within 2x (+20 us) of the idle run
+            figs.add(f"path_flood_{n}.{run}.{key}", r.get(key), "us", "lower", "path_flood", target)
+        figs.add(f"path_flood_{n}.{run}.overruns", r.get("overruns"), "", "lower", "path_flood",
+                 0 if run == "flood" else None)
+    figs.add(f"path_flood_{n}.lines_per_s", d.get("lines_sent", 0) / max(d.get("seconds", 1), 1e-9),
+             "1/s", "higher", "path_flood")
+    figs.used(path, os.path.dirname(path))
+
+
 NUM = r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|nan|inf|-inf)"
 
 
@@ -409,7 +429,9 @@ def collect(out_dir):
     collect_sim(out_dir, figs)
     for fname, fn in (("bench_rt.json", collect_rt), ("bench_cyclictest.txt", collect_cyclictest),
                       ("bench_command_latency.json", collect_command_latency),
-                      ("bench_telemetry.json", collect_telemetry)):
+                      ("bench_telemetry.json", collect_telemetry),
+                      ("bench_path_flood_216.json", collect_path_flood),
+                      ("bench_path_flood_20000.json", collect_path_flood)):
         path = os.path.join(out_dir, fname)
         if os.path.exists(path):
             fn(path, figs)

@@ -147,7 +147,7 @@ check "run --duration 3 exits 0" "[ $? -eq 0 ]"
 check "run prints the timing table" "grep -q 'control ' '$tmp/runout' && grep -q 'wake min' '$tmp/runout'"
 check "run's log has a row per control period (52 ms: about 57 in 3 s)" "[ \$((\$(wc -l < '$tmp/run.csv') - 1)) -ge 50 ] && [ \$((\$(wc -l < '$tmp/run.csv') - 1)) -le 60 ]"
 check "run's log rows are one period apart, but for counted overruns" "awk -F, 'NR > 2 && \$1 - prev > 0.078 {gaps++} NR > 1 {prev = \$1} END {print gaps + 0}' '$tmp/run.csv' | { read g; o=\$(grep -A2 '\"control\"' '$tmp/run.json' | grep -o '\"overruns\": [0-9]*' | grep -o '[0-9]*\$'); [ \"\$g\" -le \"\${o:-0}\" ]; }"
-check "run's summary has per-task timing" "grep -q '\"wake_latency\"' '$tmp/run.json' && grep -q '\"telemetry\"' '$tmp/run.json'"
+check "run's summary has per-task timing" "grep -q '\"wake_latency\"' '$tmp/run.json' && grep -q '\"script\"' '$tmp/run.json'"
 "$bin" run --duration 0.5 --no-listen --no-http --log "$tmp/runs/companion.csv" -q > /dev/null 2>&1
 check "run makes the log's folder and writes its companion JSON" "[ -s '$tmp/runs/companion.csv' ] && [ -s '$tmp/runs/companion.json' ] && grep -q '\"timing\"' '$tmp/runs/companion.json'"
 "$bin" run --duration 0.2 --no-listen --http 127.0.0.1:0 --web-root /nonexistent/page -q > "$tmp/out" 2> "$tmp/err"
