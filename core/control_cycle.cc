@@ -28,10 +28,11 @@ void ControlCycle::Start(const Pose2& initial_estimate, const EncoderReading& en
 
 void ControlCycle::ApplyCommand(const Command& command, const Pose2& estimate, double t_s) {
   Message why;
-  if (!ValidateCommand(command, params_, &why)) {
+  // A prepared follow_path was validated where it was prepared (O(points),
+  // core/path_plan.h); the planner refuses one that failed, with its reason.
+  if (command.plan == nullptr && !ValidateCommand(command, params_, &why)) {
     ++counters_.commands_rejected;
     last_rejection_ = why;
-    if (command.plan != nullptr) command.plan->Release();  // never driven
     return;
   }
   why.Clear();

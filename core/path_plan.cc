@@ -43,7 +43,8 @@ PathSpeedLimits PathLimitsFor(const Params& params, double v_mps) {
 }
 
 PathPlan::PathPlan(const Params& params)
-    : limits_(PathLimitsFor(params, 0.0)),
+    : params_(params),
+      limits_(PathLimitsFor(params, 0.0)),
       tolerance_m_(params.planner.path_tolerance_m),
       capacity_(std::max(2, params.planner.max_path_points)),
       points_(new Waypoint[capacity_]),
@@ -163,6 +164,7 @@ bool PathPlan::PrepareImpl(const Command& command, Message* why) {
     why->Set("follow_path: %d points; 2 to %d allowed (planner.max_path_points)", n, capacity_);
     return false;
   }
+  if (!ValidateCommand(command, params_, why)) return false;
   std::copy(command.points.begin(), command.points.end(), points_.get());
   num_points_ = n;
   command_ = command;

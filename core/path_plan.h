@@ -44,9 +44,10 @@ class PathPlan {
   /// Allocates for params.planner.max_path_points points.
   explicit PathPlan(const Params& params);
 
-  /// Makes `command` (a follow_path that passed ValidateCommand) ready:
-  /// simplify, fit, check, profile. Returns false with `why` naming what was
-  /// wrong (too many points, a cusp, a limit); the plan is then not valid.
+  /// Makes `command` (a follow_path) ready: ValidateCommand (every point in
+  /// the field, distinct, v within the limits: O(n), here and not on the
+  /// control task), simplify, fit, check, profile. Returns false with `why`
+  /// naming what was wrong; the plan is then not valid.
   /// Never allocates; must not be called while a planner uses this plan.
   bool Prepare(const Command& command, Message* why);
 
@@ -89,6 +90,7 @@ class PathPlan {
   double DeviationOf(int i, int segment, double s0_m, double s1_m) const;
   bool Refine();  // adds the worst point of each span out of tolerance
 
+  Params params_;           // what ValidateCommand checks against
   PathSpeedLimits limits_;  // v_mps is the command's
   double tolerance_m_ = 0.0;
   int capacity_ = 0;

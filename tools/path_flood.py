@@ -20,10 +20,14 @@ import argparse, json, math, os, socket, subprocess, sys, tempfile, time
 
 def path_line(points, k):
     # A wavy 2 m path, different every line so that nothing can be cached.
+    # 4 decimals keep 216 points within the classic 4096-byte line; long paths
+    # need 6 (their points are 0.05 mm apart), as a planner writes them.
+    decimals = 4 if points <= 216 else 6
     pts = []
     for i in range(points):
         s = 2.0 * i / (points - 1)
-        pts.append([round(0.2 + s * 0.5, 4), round(0.15 * math.sin(3.0 * s + 0.01 * k), 4)])
+        pts.append([round(0.2 + s * 0.5, decimals),
+                    round(0.15 * math.sin(3.0 * s + 0.01 * k), decimals)])
     return json.dumps({"cmd": "follow_path", "v": 0.3, "points": pts, "id": k},
                       separators=(",", ":")) + "\n"
 

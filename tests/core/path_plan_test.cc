@@ -26,14 +26,14 @@ Command FollowPath(const std::vector<Waypoint>& points, double v) {
   return c;
 }
 
-// A 4 m line along x of points 2 cm apart, with Gaussian noise of σ on both
+// A 4 m line along x (from −2 to 2 m, inside the default field) of points 2 cm apart, with Gaussian noise of σ on both
 // coordinates (seeded), and the same without noise.
 std::vector<Waypoint> Line(double sigma_m, unsigned seed) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, sigma_m);
   std::vector<Waypoint> pts;
   for (int i = 0; i <= 200; ++i) {
-    pts.push_back({0.02 * i + (sigma_m > 0 ? noise(rng) : 0.0), sigma_m > 0 ? noise(rng) : 0.0, 0.0,
+    pts.push_back({-2.0 + 0.02 * i + (sigma_m > 0 ? noise(rng) : 0.0), sigma_m > 0 ? noise(rng) : 0.0, 0.0,
                    false, 0.0});
   }
   return pts;
@@ -126,8 +126,13 @@ TEST(PathPlanTest, RefusesWhatCannotBeFittedAndSaysWhy) {
   EXPECT_NE(why.view().find("planner.max_path_points"), std::string_view::npos) << why.view();
   EXPECT_FALSE(plan.valid());
   EXPECT_EQ(plan.error().view(), why.view());
-  const std::vector<Waypoint> repeated = {{0, 0, 0, false, 0}, {0, 0, 0, false, 0}};
-  EXPECT_FALSE(plan.Prepare(FollowPath(repeated, 0.3), &why));
+  // What ValidateCommand refuses is refused here, on the producer's side.
+  const std::vector<Waypoint> off_field = {{0, 0, 0, false, 0}, {9, 0, 0, false, 0}};
+  EXPECT_FALSE(plan.Prepare(FollowPath(off_field, 0.3), &why));
+  EXPECT_NE(why.view().find("outside the field"), std::string_view::npos) << why.view();
+  // A path that doubles back on itself has a cusp: it cannot be fitted.
+  const std::vector<Waypoint> back = {{0, 0, 0, false, 0}, {0.5, 0, 0, false, 0}, {0, 0.0, 0, false, 0}};
+  EXPECT_FALSE(plan.Prepare(FollowPath(back, 0.3), &why));
   EXPECT_NE(why.view().find("cannot be fitted"), std::string_view::npos) << why.view();
 }
 
@@ -172,15 +177,15 @@ TEST(PathPlanTest, PlannerSwapsPlansInAndReleasesThem) {
   std::int64_t allocations = 0;
   {
     test::AllocationGuard guard;
-    accepted = planner.Accept(c, {0, 0, 0}, 0.0);
+    accepted = planner.Accept(c, {-2, 0, 0}, 0.0);
     allocations = guard.count_this_thread();
   }
   EXPECT_TRUE(accepted);
   EXPECT_EQ(allocations, 0);
   EXPECT_EQ(planner.mode(), MotionMode::kPath);
   EXPECT_EQ(planner.path_plan(), first);
-  for (int k = 1; k <= 20; ++k) planner.Step(0.052 * k, {0, 0, 0});
-  EXPECT_GT(planner.reference().pose.x, 0.0);  // the ghost drives the plan
+  for (int k = 1; k <= 20; ++k) planner.Step(0.052 * k, {-2, 0, 0});
+  EXPECT_GT(planner.reference().pose.x, -2.0 + 0.01);  // the ghost drives the plan from its start
   EXPECT_EQ(pool.in_use(), 1);
   // A second path replaces the first: the first is free again.
   PathPlan* second = pool.Acquire();
