@@ -124,7 +124,9 @@ function point(v) {
   return [v[0], v[1], h];
 }
 
-function pointList(m, key, warnings) {
+/** The list `m[key]` parsed point by point with `parse` (null: unusable,
+ * skipped and counted in a warning); absent: empty. */
+function listOf(m, key, warnings, parse) {
   const v = m[key];
   if (v === undefined || v === null) return [];
   if (!Array.isArray(v)) {
@@ -134,12 +136,16 @@ function pointList(m, key, warnings) {
   const out = [];
   let bad = 0;
   for (const p of v) {
-    const q = point(p);
+    const q = parse(p);
     if (q) out.push(q);
     else bad++;
   }
   if (bad) warnings.push(`${key}: ${bad} unusable point(s) skipped`);
   return out;
+}
+
+function pointList(m, key, warnings) {
+  return listOf(m, key, warnings, point);
 }
 
 function decodeScene(m, warnings) {
@@ -154,20 +160,8 @@ function decodeScene(m, warnings) {
 
 /** A list of [x, y] points; unusable ones are skipped (and counted in a warning). */
 function xyList(m, key, warnings) {
-  const v = m[key];
-  if (v === undefined || v === null) return [];
-  if (!Array.isArray(v)) {
-    warnings.push(`${key}: not a list`);
-    return [];
-  }
-  const out = [];
-  let bad = 0;
-  for (const p of v) {
-    if (Array.isArray(p) && p.length >= 2 && isNum(p[0]) && isNum(p[1])) out.push([p[0], p[1]]);
-    else bad++;
-  }
-  if (bad) warnings.push(`${key}: ${bad} unusable point(s) skipped`);
-  return out;
+  return listOf(m, key, warnings, (p) =>
+    Array.isArray(p) && p.length >= 2 && isNum(p[0]) && isNum(p[1]) ? [p[0], p[1]] : null);
 }
 
 /** The trails of the run so far, sent once on connect (docs/telemetry.md). */
