@@ -55,13 +55,13 @@ PathPlan::PathPlan(const Params& params)
       spline_(capacity_),
       profile_(PathSpeedProfile::kSamplesPerSegment * capacity_ + 64) {}
 
-bool PathPlan::Simplify(std::span<const Waypoint> in) {
+void PathPlan::Simplify(std::span<const Waypoint> in) {
   const int n = static_cast<int>(in.size());
   std::fill_n(keep_.get(), n, std::uint8_t{0});
   keep_[0] = keep_[n - 1] = 1;
   if (tolerance_m_ <= 0.0) {
     std::fill_n(keep_.get(), n, std::uint8_t{1});
-    return true;
+    return;
   }
   // Douglas–Peucker on an explicit stack of spans [a, b].
   int top = 0;
@@ -91,7 +91,6 @@ bool PathPlan::Simplify(std::span<const Waypoint> in) {
       stack_[top++] = b;
     }
   }
-  return true;
 }
 
 double PathPlan::DeviationOf(int i, int segment, double s0_m, double s1_m) const {

@@ -86,7 +86,7 @@ class PathPlan {
 
  private:
   friend class PathPlanPool;
-  bool Simplify(std::span<const Waypoint> in);       // fills keep_ with the Douglas–Peucker set
+  void Simplify(std::span<const Waypoint> in);  // fills keep_ with the Douglas–Peucker set
   double DeviationOf(int i, int segment, double s0_m, double s1_m) const;
   bool Refine();  // adds the worst point of each span out of tolerance
 

@@ -48,7 +48,9 @@ TEST(ConfigDoc, HasARowForEveryKey) {
                                  std::string(FindKey("supervisor.command_timeout")->doc) + " |\n"));
   // The product's reference: no history of how it was built, no internal documents.
   EXPECT_THAT(doc, testing::Not(testing::HasSubstr("issue")));
-  EXPECT_THAT(doc, testing::Not(testing::HasSubstr("DESIGN.md")));
+  // Its equations are cited in the repository's own docs/math.md (tests/docs/docs_test.py
+  // checks that every cited path exists).
+  EXPECT_THAT(doc, testing::HasSubstr("docs/math.md"));
   // The commands' table is the one the loader and the protocol read.
   for (const CommandFields& c : kCommandFields) {
     EXPECT_THAT(doc, testing::HasSubstr("| `" + std::string(c.name) + "` | ")) << c.name;
