@@ -51,6 +51,14 @@ struct Scenario {
   std::vector<std::string> warnings;
 };
 
+/// True when any of the scenario's commands is of `type`.
+inline bool HasCommand(const Scenario& scenario, CommandType type) {
+  for (const TimedCommand& c : scenario.commands) {
+    if (c.command.type == type) return true;
+  }
+  return false;
+}
+
 /// Loads a robot + controller config (profiles/*.yaml) over the built-in
 /// defaults. Throws ConfigError.
 Params LoadConfigFile(const std::string& path);

@@ -354,7 +354,7 @@ std::vector<KeySpec> BuildSchema() {
                        "follow_path passes within this of every point (0: through each)"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.path_slots),
                       {"planner.path_slots", "", Closed(2, 64),
-                       "follow_path plans prepared ahead per command source"}));
+                       "follow_path plans (and set_trajectory lists) prepared ahead per command source"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.planner.max_trajectory_points),
                       {"planner.max_trajectory_points", "", Closed(1, 1e6),
                        "capacity of set_trajectory (allocated once)"}));

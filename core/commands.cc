@@ -64,6 +64,15 @@ bool InsideField(const Waypoint& p, const FieldParams& f) {
   return p.x_m >= f.x_min_m && p.x_m <= f.x_max_m && p.y_m >= f.y_min_m && p.y_m <= f.y_max_m;
 }
 
+// The quick test of a set_trajectory point (Checker::Target's rule without
+// its messages): a list of 1000 valid points formats no field name.
+bool TargetOk(const Waypoint& p, const FieldParams& f) {
+  if (!InsideField(p, f)) return false;
+  if (p.has_heading && !std::isfinite(p.h_rad)) return false;
+  if (!p.has_tolerance && p.tolerance_m == 0.0) return true;
+  return p.tolerance_m > 0.0 && p.tolerance_m <= kMaxPointTolerance_m;  // false for NaN
+}
+
 class Checker {
  public:
   Checker(const char* cmd, Message* why) : cmd_(cmd), why_(why) {}
@@ -200,6 +209,7 @@ bool ValidateCommand(const Command& c, const Params& params, Message* why) {
         return false;
       }
       for (std::size_t i = 0; i < c.points.size(); ++i) {
+        if (TargetOk(c.points[i], field)) continue;
         if (!check.Target(Checker::Index(prefix, i), c.points[i], field)) return false;
       }
       return true;

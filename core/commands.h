@@ -15,6 +15,7 @@
 namespace diffctl {
 
 class PathPlan;
+class TrajectoryPlan;
 
 enum class CommandType {
   kSetVelocity,         // v [m/s], angle [rad, world frame], optional w [rad/s]
@@ -121,7 +122,8 @@ struct Waypoint {
 
 /// A command. Trivially copyable: point lists are views into storage owned
 /// by the sender, which must outlive the call that accepts the command (the
-/// planner copies them into its own preallocated buffers).
+/// planner copies them into its own preallocated buffers), or into a slot the
+/// sender prepared (core/prepared.h), which the planner takes over.
 struct Command {
   CommandType type = CommandType::kHalt;
   double v_mps = 0.0;      // set_velocity, follow_path
@@ -137,6 +139,10 @@ struct Command {
   // follow_path: the plan prepared where the command arrived (core/path_plan.h),
   // which the planner swaps in and releases; null: the planner prepares it.
   PathPlan* plan = nullptr;
+  // set_trajectory: the points validated and copied where the command arrived
+  // (core/prepared.h), which the planner drives and releases; null: the
+  // control cycle validates them and the planner copies them.
+  TrajectoryPlan* trajectory = nullptr;
 };
 
 /// Checks a command against the limits, the field and the planner's

@@ -28,9 +28,10 @@ void ControlCycle::Start(const Pose2& initial_estimate, const EncoderReading& en
 
 void ControlCycle::ApplyCommand(const Command& command, const Pose2& estimate, double t_s) {
   Message why;
-  // A prepared follow_path was validated where it was prepared (O(points),
-  // core/path_plan.h); the planner refuses one that failed, with its reason.
-  if (command.plan == nullptr && !ValidateCommand(command, params_, &why)) {
+  // A prepared follow_path or set_trajectory was validated where it was
+  // prepared (O(points), core/prepared.h); the planner refuses one that
+  // failed, with its reason.
+  if (!IsPrepared(command) && !ValidateCommand(command, params_, &why)) {
     ++counters_.commands_rejected;
     last_rejection_ = why;
     return;

@@ -102,7 +102,7 @@ struct PlannerParams {
   double leash_m = 0.1;                      // x_l: the ghost waits beyond it
   int max_path_points = 20000;               // capacity for follow_path (allocated once)
   double path_tolerance_m = 0.005;           // follow_path fits within this of every point
-  int path_slots = 4;                        // follow_path plans per command source
+  int path_slots = 4;                        // follow_path plans (and set_trajectory lists) per source
   int max_trajectory_points = 1000;          // capacity for set_trajectory
 };
 

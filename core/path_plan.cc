@@ -168,6 +168,8 @@ bool PathPlan::PrepareImpl(const Command& command, Message* why) {
   num_points_ = n;
   command_ = command;
   command_.points = points();
+  command_.plan = this;
+  command_.trajectory = nullptr;
   const std::span<const Waypoint> in = points();
 
   Simplify(in);
@@ -232,30 +234,6 @@ bool PathPlan::PrepareImpl(const Command& command, Message* why) {
   }
   valid_ = true;
   return true;
-}
-
-PathPlanPool::PathPlanPool(const Params& params, int slots) {
-  plans_.reserve(static_cast<size_t>(std::max(1, slots)));
-  for (int k = 0; k < std::max(1, slots); ++k) plans_.push_back(std::make_unique<PathPlan>(params));
-}
-
-PathPlan* PathPlanPool::Acquire() {
-  const int n = size();
-  for (int k = 0; k < n; ++k) {
-    PathPlan* p = plans_[static_cast<size_t>((next_ + k) % n)].get();
-    if (!p->in_use_.load(std::memory_order_acquire)) {
-      p->in_use_.store(true, std::memory_order_relaxed);  // only this thread sets it
-      next_ = (next_ + k + 1) % n;
-      return p;
-    }
-  }
-  return nullptr;
-}
-
-int PathPlanPool::in_use() const {
-  int count = 0;
-  for (const auto& p : plans_) count += p->in_use_.load(std::memory_order_relaxed) ? 1 : 0;
-  return count;
 }
 
 }  // namespace diffctl

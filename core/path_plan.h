@@ -5,8 +5,9 @@
 // Fitting and profiling cost O(n) to O(n log n) in the number of points (a
 // 20 000-point path takes milliseconds), so they are done where the command
 // arrives — the command server's thread, the script task, the lockstep
-// runner's loop — into a preallocated PathPlan slot of a PathPlanPool. The
-// control cycle then only swaps a ready plan in (Planner::Accept), in O(1).
+// runner's loop — into a preallocated PathPlan slot of a PathPlanPool
+// (core/prepared.h). The control cycle then only swaps a ready plan in
+// (Planner::Accept), in O(1).
 //
 // Why simplify: planners' paths are noisy (1 mm of noise on points 2 cm
 // apart) and an interpolating spline turns the noise into curvature, which
@@ -31,6 +32,7 @@
 #include "core/message.h"
 #include "core/params.h"
 #include "core/path_profile.h"
+#include "core/prepared.h"
 #include "core/spline.h"
 
 namespace diffctl {
@@ -39,7 +41,7 @@ namespace diffctl {
 /// the planner's ramps, the turn-rate limits and the wheel speed with a margin.
 PathSpeedLimits PathLimitsFor(const Params& params, double v_mps);
 
-class PathPlan {
+class PathPlan final : public PreparedSlot {
  public:
   /// Allocates for params.planner.max_path_points points.
   explicit PathPlan(const Params& params);
@@ -56,13 +58,10 @@ class PathPlan {
 
  public:
 
-  bool valid() const { return valid_; }
   const PathSpline& spline() const { return spline_; }
   const PathSpeedProfile& profile() const { return profile_; }
   /// The command's own points, as given (a view into this plan).
   std::span<const Waypoint> points() const { return {points_.get(), static_cast<size_t>(num_points_)}; }
-  /// The command with `points` pointing into this plan.
-  const Command& command() const { return command_; }
 
   /// Points the spline was fitted through (≤ points().size()).
   int kept_points() const { return spline_.size() + (spline_.closed() ? 1 : 0); }
@@ -72,20 +71,11 @@ class PathPlan {
   double mean_speed_mps() const { return mean_speed_mps_; }
   /// The lowest cruise speed of the profile away from its start and end ramps [m/s].
   double min_cruise_speed_mps() const { return min_cruise_mps_; }
-  /// Non-empty when the profile caps the speed far below the commanded v:
-  /// the path's curvature, not the command, sets the pace.
-  const Message& warning() const { return warning_; }
-  /// Why the last Prepare failed (empty when valid()).
-  const Message& error() const { return error_; }
-
-  // The slot's life (PathPlanPool): free → filling (the producer) → queued
-  // (in a command on its way) → in use (a planner drives it) → free.
-  /// The consumer is done with the plan (or never took it): the producer
-  /// may fill it again. Lock-free; any thread.
-  void Release() { in_use_.store(false, std::memory_order_release); }
+  // warning() (PreparedSlot) is non-empty when the profile caps the speed
+  // far below the commanded v: the path's curvature, not the command, sets
+  // the pace.
 
  private:
-  friend class PathPlanPool;
   void Simplify(std::span<const Waypoint> in);  // fills keep_ with the Douglas–Peucker set
   double DeviationOf(int i, int segment, double s0_m, double s1_m) const;
   bool Refine();  // adds the worst point of each span out of tolerance
@@ -94,8 +84,6 @@ class PathPlan {
   PathSpeedLimits limits_;  // v_mps is the command's
   double tolerance_m_ = 0.0;
   int capacity_ = 0;
-  bool valid_ = false;
-  Command command_;
   std::unique_ptr<Waypoint[]> points_;  // the command's points
   int num_points_ = 0;
   std::unique_ptr<Waypoint[]> fit_points_;  // the kept points, fitted through
@@ -107,30 +95,10 @@ class PathPlan {
   double max_deviation_m_ = 0.0;
   double mean_speed_mps_ = 0.0;
   double min_cruise_mps_ = 0.0;
-  Message warning_;
-  Message error_;
-  std::atomic<bool> in_use_{false};
 };
 
-/// A fixed set of PathPlan slots that one producer thread fills and hands to
-/// one consumer (the control task). Lock-free and allocation-free after
-/// construction.
-class PathPlanPool {
- public:
-  /// `slots` plans of params.planner.max_path_points points each (≥ 1).
-  PathPlanPool(const Params& params, int slots);
-
-  /// A free slot, marked in use, for the producer to Prepare; nullptr when
-  /// every slot is queued or driven (the caller reports "busy").
-  PathPlan* Acquire();
-
-  int size() const { return static_cast<int>(plans_.size()); }
-  /// Slots not free right now (a snapshot, for status and tests).
-  int in_use() const;
-
- private:
-  std::vector<std::unique_ptr<PathPlan>> plans_;
-  int next_ = 0;  // where the producer looks first
-};
+/// PathPlan slots that one producer thread fills and the control task
+/// releases (core/prepared.h).
+using PathPlanPool = SlotPool<PathPlan>;
 
 }  // namespace diffctl

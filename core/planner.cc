@@ -81,6 +81,7 @@ Planner::Planner(const Params& p)
       ramps_(ResolvePlannerRamps(p)),
       period_s_(p.controller.period_s),
       targets_(new Waypoint[std::max(1, p.planner.max_trajectory_points)]),
+      target_list_(targets_.get()),
       own_plan_(p) {
   reference_.track = false;
 }
@@ -88,9 +89,14 @@ Planner::Planner(const Params& p)
 void Planner::ReleasePlan() {
   if (held_ == nullptr) return;
   if (plan_ == held_) plan_ = nullptr;
-  if (command_.plan == held_) {
+  if (command_.plan == held_ || command_.trajectory == held_) {
     command_.plan = nullptr;
+    command_.trajectory = nullptr;
     command_.points = {};
+  }
+  if (target_list_ != targets_.get()) {  // a prepared trajectory's points
+    target_list_ = targets_.get();
+    num_targets_ = 0;
   }
   held_->Release();
   held_ = nullptr;
@@ -224,17 +230,33 @@ bool Planner::Accept(const Command& cmd, const Pose2& estimate, double t_s, Mess
       return true;
     case CommandType::kSetPoint:
     case CommandType::kSetTrajectory: {
-      const int n = cmd.type == CommandType::kSetPoint ? 1 : static_cast<int>(cmd.points.size());
-      if (n < 1 || n > std::max(1, planner_.max_trajectory_points)) return false;
+      // A set_trajectory prepared where it arrived is driven from its slot;
+      // one that was not is copied here.
+      TrajectoryPlan* prepared = cmd.type == CommandType::kSetTrajectory ? cmd.trajectory : nullptr;
+      if (prepared != nullptr && !prepared->valid()) {
+        if (why != nullptr) *why = prepared->error();
+        prepared->Release();
+        return false;
+      }
+      const Command& source = prepared != nullptr ? prepared->command() : cmd;
+      const int n = cmd.type == CommandType::kSetPoint ? 1 : static_cast<int>(source.points.size());
+      if (n < 1 || n > std::max(1, planner_.max_trajectory_points)) {
+        if (prepared != nullptr) prepared->Release();
+        return false;
+      }
       Clear();
-      command_ = cmd;
+      command_ = source;
       if (cmd.type == CommandType::kSetPoint) {
         targets_[0] = cmd.target;
+      } else if (prepared != nullptr) {
+        held_ = prepared;
+        target_list_ = prepared->points().data();
       } else {
         std::copy(cmd.points.begin(), cmd.points.end(), targets_.get());
       }
       num_targets_ = n;
-      command_.points = {targets_.get(), static_cast<size_t>(n)};
+      command_.points = {target_list_, static_cast<size_t>(n)};
+      command_.trajectory = prepared;
       mode_ = cmd.type == CommandType::kSetPoint ? MotionMode::kPoint : MotionMode::kTrajectory;
       StartLeg(0, estimate, t_s);
       return true;
@@ -329,7 +351,7 @@ void Planner::StartVelocity(const Pose2& estimate, double t_s) {
 }
 
 void Planner::StartLeg(int index, const Pose2& from, double t_s) {
-  const Waypoint& goal = targets_[index];
+  const Waypoint& goal = target_list_[index];
   const double dx = goal.x_m - from.x, dy = goal.y_m - from.y;
   const double distance = std::hypot(dx, dy);
   const double psi = distance > 1e-9 ? std::atan2(dy, dx) : from.h;
@@ -788,7 +810,7 @@ void Planner::OnArrival(int index, const Pose2& estimate, double t_s) {
     return;
   }
   // Last target: hold at (x_T, y_T, ψ), then turn to h_T if asked (docs/math.md §3).
-  const Waypoint& goal = targets_[index];
+  const Waypoint& goal = target_list_[index];
   target_.ghost_arrived = true;
   target_.ghost_arrived_t_s = t_s;
   queue_head_ = queue_size_ = 0;

@@ -169,7 +169,7 @@ class Planner {
   static Segment Aimed(Segment s, double x_m, double y_m);
 
   void Clear();
-  void ReleasePlan();  // gives a prepared plan back to its pool
+  void ReleasePlan();  // gives a prepared plan or trajectory back to its pool
   void StartLeg(int index, const Pose2& from, double t_s);  // set_point / trajectory leg
   void StartPath(const Pose2& estimate, double t_s);
   void StartVelocity(const Pose2& estimate, double t_s);
@@ -210,6 +210,7 @@ class Planner {
   HaltReason halt_reason_ = HaltReason::kNone;
   Command command_;
   std::unique_ptr<Waypoint[]> targets_;  // capacity max_trajectory_points
+  const Waypoint* target_list_ = nullptr;  // targets_, or a prepared trajectory's points
   int num_targets_ = 0;
   TargetStatus target_;
 
@@ -230,7 +231,7 @@ class Planner {
   // follow_path.
   PathPlan own_plan_;               // for a follow_path that arrives unprepared
   const PathPlan* plan_ = nullptr;  // the plan being driven
-  PathPlan* held_ = nullptr;        // the same, when it came from a pool
+  PreparedSlot* held_ = nullptr;    // the plan or trajectory driven, when it came from a pool
   int path_hint_ = 0, profile_hint_ = 0;
   std::array<PathEntry, 3> path_ring_{};  // the ghost at ticks k, k+1, k+2
   bool path_braking_ = false;

@@ -301,7 +301,8 @@ HandleResult CommandServer::Impl::Handle(ClientState& client, std::string_view l
     port->Halt(arrival_ns);
     return {EncodeOk(p.id_json)};
   }
-  // A follow_path is fitted and profiled in Submit, here on the server's thread.
+  // A follow_path is fitted and profiled, a set_trajectory checked and copied, in
+  // Submit, here on the server's thread (core/prepared.h).
   SubmitNote note;
   if (!port->Submit(p.request.command, p.request.points, arrival_ns, &note)) {
     if (note.error.empty() || note.error.view().starts_with("busy")) {

@@ -73,7 +73,7 @@ planner:
   leash: 0.1                              # [m] x_l: the ghost waits when the robot lags more
   max_path_points: 20000                  # [-] capacity of follow_path (allocated once)
   path_tolerance: 0.005                   # [m] follow_path passes within this of every point (0: through each)
-  path_slots: 4                           # [-] follow_path plans prepared ahead per command source
+  path_slots: 4                           # [-] follow_path plans (and set_trajectory lists) prepared ahead per source
   max_trajectory_points: 1000             # [-] capacity of set_trajectory (allocated once)
 
 supervisor:

@@ -109,13 +109,16 @@ class SimWorld {
 };
 
 // The scenario's commands, handed to the cycle when due, in file order. A
-// follow_path is prepared here, before the cycle that takes it, as the
-// real-time node's producers do.
+// follow_path or set_trajectory is prepared here, before the cycle that takes
+// it, as the real-time node's producers do (core/prepared.h).
 class CommandFeed {
  public:
   explicit CommandFeed(const Scenario& scenario)
       : scenario_(scenario),
-        plans_(scenario.params, HasPaths(scenario) ? scenario.params.planner.path_slots : 1) {
+        plans_(scenario.params,
+               HasCommand(scenario, CommandType::kFollowPath) ? SlotsOf(scenario) : 1),
+        trajectories_(scenario.params,
+                      HasCommand(scenario, CommandType::kSetTrajectory) ? SlotsOf(scenario) : 1) {
     commands_.reserve(scenario.commands.size());
     for (const TimedCommand& c : scenario.commands) commands_.push_back(c.command);
   }
@@ -127,31 +130,26 @@ class CommandFeed {
     while (next_ < scenario_.commands.size() && scenario_.commands[next_].t_s <= t_s + 1e-12) {
       ++next_;
     }
+    // Every slot driven: the cycle validates and the planner prepares it. A
+    // refused command carries its slot, and the cycle reports the reason.
     for (std::size_t k = first; k < next_; ++k) {
       Command& c = commands_[k];
-      if (c.type != CommandType::kFollowPath) continue;
-      metrics->SetPath(nullptr);
-      PathPlan* plan = plans_.Acquire();
-      if (plan == nullptr) continue;  // every slot driven: the planner prepares it
-      Message why;
-      if (plan->Prepare(scenario_.commands[k].command, &why)) {
-        c = plan->command();
-        metrics->SetPath(&plan->spline());
+      if (c.type == CommandType::kSetTrajectory) {
+        PrepareInSlot(&trajectories_, &c);
+      } else if (c.type == CommandType::kFollowPath) {
+        metrics->SetPath(nullptr);
+        if (PrepareInSlot(&plans_, &c) && c.plan->valid()) metrics->SetPath(&c.plan->spline());
       }
-      c.plan = plan;  // a refused plan carries the reason, which the cycle reports
     }
     return {commands_.data() + first, next_ - first};
   }
 
  private:
-  static bool HasPaths(const Scenario& scenario) {
-    return std::any_of(
-        scenario.commands.begin(), scenario.commands.end(),
-        [](const TimedCommand& c) { return c.command.type == CommandType::kFollowPath; });
-  }
+  static int SlotsOf(const Scenario& scenario) { return scenario.params.planner.path_slots; }
 
   const Scenario& scenario_;
   PathPlanPool plans_;
+  TrajectoryPool trajectories_;
   std::vector<Command> commands_;
   std::size_t next_ = 0;  // the first command not yet due
 };

@@ -69,16 +69,14 @@ struct SubmitNote {
 
 class NodePort {
  public:
-  /// Points a queued set_trajectory may carry (follow_path: planner.max_path_points).
-  static constexpr int kMaxPoints = 1024;
-
   virtual ~NodePort() = default;
-  /// Queues a validated motion command (not halt: see Halt) with its points,
-  /// which are copied; a follow_path is fitted and profiled here, on the
-  /// caller's thread (core/path_plan.h), so that the control task only swaps
-  /// it in. `arrival_ns` (CLOCK_MONOTONIC) is when its bytes arrived, for the
-  /// command latency. false: the mailbox or the path slots are full, or the
-  /// path is refused; nothing was queued, and `note` (may be null) says why.
+  /// Queues a motion command (not halt: see Halt) with its points, which are
+  /// copied. A follow_path is validated, fitted and profiled, a set_trajectory
+  /// validated, here on the caller's thread (core/prepared.h), so that the
+  /// control task only swaps it in. `arrival_ns` (CLOCK_MONOTONIC) is when
+  /// its bytes arrived, for the command latency. false: the mailbox or the
+  /// slots (planner.path_slots) are full, or the command is refused; nothing
+  /// was queued, and `note` (may be null) says why.
   virtual bool Submit(const Command& command, std::span<const Waypoint> points,
                       std::int64_t arrival_ns, SubmitNote* note = nullptr) = 0;
   /// halt: honoured at the start of the next cycle; every command queued

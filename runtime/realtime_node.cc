@@ -28,16 +28,18 @@ struct LogRow {
 
 // A server's command with its place in the server's sequence.
 struct PortCommand {
-  Command command;  // points: a view into the slot seq % kPortSlots, or into its plan
+  Command command;  // points: a view into its prepared slot (core/prepared.h)
   std::int64_t seq = 0;
   std::int64_t arrival_ns = 0;
 };
 
 // Everything the tasks share, allocated once before they start.
 struct Shared {
-  explicit Shared(const Params& params, bool script_has_paths)
+  Shared(const Params& params, bool script_has_paths, bool script_has_trajectories)
       : port_plans(params, params.planner.path_slots),
-        script_plans(params, script_has_paths ? params.planner.path_slots : 1) {}
+        script_plans(params, script_has_paths ? params.planner.path_slots : 1),
+        port_trajectories(params, params.planner.path_slots),
+        script_trajectories(params, script_has_trajectories ? params.planner.path_slots : 1) {}
   SpscRing<Command, 64> commands;             // script → control
   SpscRing<SupervisorDecision, 16> decisions; // supervisor → control
   TripleBuffer<SupervisorInput> snapshot;     // control → supervisor
@@ -47,42 +49,44 @@ struct Shared {
   std::atomic<bool> halted_by_overruns{false};
   std::atomic<std::int64_t> log_dropped{0};
   std::atomic<std::int64_t> commands_sent{0};
-  // The port (server → control): commands, their point slots, the halt.
+  // The port (server → control): commands and the halt.
   SpscRing<PortCommand, kPortSlots> port_commands;
-  std::array<std::array<Waypoint, NodePort::kMaxPoints>, kPortSlots> port_points{};
-  std::atomic<std::int64_t> port_released{0};  // commands (by seq) the control task is done with
   std::atomic<std::int64_t> halt_seq{-1};      // a halt after this many server commands; −1: none
   std::atomic<std::int64_t> halt_arrival_ns{0};
   TripleBuffer<LiveStatus> live;               // control → server
   Histogram command_latency{0, 10'000, 20'000};
   std::array<const TaskStats*, kNodeTasks.size()> stats{};
-  // follow_path plans, fitted and profiled by their producer (the server's
-  // thread, the script task), swapped in by the control task.
+  // follow_path plans (validated, fitted, profiled) and set_trajectory point
+  // lists (validated, copied), prepared by their producer (the server's
+  // thread, the script task) and swapped in by the control task.
   PathPlanPool port_plans;
   PathPlanPool script_plans;
+  TrajectoryPool port_trajectories;
+  TrajectoryPool script_trajectories;
 };
 
-// A follow_path made ready on the producer's side (core/path_plan.h); false
-// with `note` saying why when no slot is free or the path is refused.
-bool PreparePath(PathPlanPool* pool, const Command& command, PathPlan** out, SubmitNote* note) {
-  PathPlan* plan = pool->Acquire();
-  if (plan == nullptr) {
+// A follow_path or set_trajectory made ready on the producer's side
+// (core/prepared.h): the command to queue, its slot set; nullptr with `note`
+// saying why when no slot is free or the command is refused.
+template <class Slot>
+const Command* Prepare(SlotPool<Slot>* pool, const Command& command, SubmitNote* note) {
+  Slot* slot = pool->Acquire();
+  if (slot == nullptr) {
     if (note != nullptr) {
-      note->error.Set("busy: %d follow_path plans are queued or running (planner.path_slots); "
+      note->error.Set("busy: %d %s commands are queued or running (planner.path_slots); "
                       "send it again",
-                      pool->size());
+                      pool->size(), CommandName(command.type).data());
     }
-    return false;
+    return nullptr;
   }
   Message why;
-  if (!plan->Prepare(command, &why)) {
-    plan->Release();
+  if (!slot->Prepare(command, &why)) {
+    slot->Release();
     if (note != nullptr) note->error = why;
-    return false;
+    return nullptr;
   }
-  if (note != nullptr) note->warning = plan->warning();
-  *out = plan;
-  return true;
+  if (note != nullptr) note->warning = slot->warning();
+  return &slot->command();
 }
 
 class Port final : public NodePort {
@@ -92,33 +96,25 @@ class Port final : public NodePort {
   const Params& params() const override { return scenario_->params; }
   bool Submit(const Command& command, std::span<const Waypoint> points, std::int64_t arrival_ns,
               SubmitNote* note) override {
-    const bool path = command.type == CommandType::kFollowPath;
-    if (!path && points.size() > static_cast<std::size_t>(kMaxPoints)) {
-      if (note != nullptr) note->error.Set("%zu points; at most %d a command", points.size(), kMaxPoints);
-      return false;
-    }
-    if (pushed_ - shared_->port_released.load(std::memory_order_acquire) >=
-        static_cast<std::int64_t>(kPortSlots)) {
-      if (note != nullptr) note->error.Set("busy: the control task's command mailbox is full; send it again");
-      return false;  // every slot is still in use
-    }
     PortCommand pc{command, pushed_, arrival_ns};
-    if (path) {
-      // Fitted and profiled here, on the server's thread: the control task
-      // only swaps the plan in.
-      Command with_points = command;
-      with_points.points = points;
-      PathPlan* plan = nullptr;
-      if (!PreparePath(&shared_->port_plans, with_points, &plan, note)) return false;
-      pc.command = plan->command();
-      pc.command.plan = plan;
+    pc.command.points = points;
+    pc.command.plan = nullptr;
+    pc.command.trajectory = nullptr;
+    // A follow_path is validated, fitted and profiled, a set_trajectory
+    // validated and copied, here on the server's thread: the control task
+    // only swaps them in.
+    const Command* prepared = &pc.command;
+    if (command.type == CommandType::kFollowPath) {
+      prepared = Prepare(&shared_->port_plans, pc.command, note);
+    } else if (command.type == CommandType::kSetTrajectory) {
+      prepared = Prepare(&shared_->port_trajectories, pc.command, note);
     } else {
-      auto& slot = shared_->port_points[static_cast<std::size_t>(pushed_) % kPortSlots];
-      std::copy(points.begin(), points.end(), slot.begin());
-      pc.command.points = {slot.data(), points.size()};
+      pc.command.points = {};  // no other command has points
     }
+    if (prepared == nullptr) return false;
+    pc.command = *prepared;
     if (!shared_->port_commands.TryPush(pc)) {
-      if (pc.command.plan != nullptr) pc.command.plan->Release();
+      ReleasePrepared(pc.command);
       if (note != nullptr) note->error.Set("busy: the control task's command mailbox is full; send it again");
       return false;
     }
@@ -179,8 +175,6 @@ class ControlTask {
 
     const CycleRecord& r = cycle_.Step(in);
     parts_.drive.Write(r.duty_pct);
-    // The planner has copied the points: the slots are free again.
-    shared_->port_released.store(port_consumed_, std::memory_order_release);
     RecordLatency(port_halt);
     ++cycles_;
     Publish(r, t);
@@ -209,9 +203,8 @@ class ControlTask {
     }
     PortCommand pc;
     while (nc < commands_.size() && shared_->port_commands.TryPop(&pc)) {
-      ++port_consumed_;
       if (pc.seq < discard_below_) {
-        if (pc.command.plan != nullptr) pc.command.plan->Release();
+        ReleasePrepared(pc.command);
         ++discarded_;
         continue;
       }
@@ -302,29 +295,28 @@ class ControlTask {
   std::size_t num_commands_ = 0;
   SupervisorDecision decision_;
   std::int64_t cycles_ = 0;
-  std::int64_t port_consumed_ = 0, discard_below_ = 0, from_port_ = 0, discarded_ = 0;
+  std::int64_t discard_below_ = 0, from_port_ = 0, discarded_ = 0;
   std::int64_t last_script_ = -1, last_port_ = -1;
   bool last_from_port_ = false;
 };
 
-// The script task: the scenario's commands at their times; a follow_path is
-// made ready here before it is queued.
+// The script task: the scenario's commands at their times; a follow_path or
+// set_trajectory is made ready here before it is queued.
 class ScriptTask {
  public:
   ScriptTask(const Scenario& scenario, Shared* shared) : scenario_(scenario), shared_(shared) {}
   void Run(double t) {
     while (next_ < scenario_.commands.size() && scenario_.commands[next_].t_s <= t) {
       Command c = scenario_.commands[next_].command;
+      bool ready = true;
       if (c.type == CommandType::kFollowPath) {
-        PathPlan* plan = shared_->script_plans.Acquire();
-        if (plan == nullptr) break;  // every slot is queued or driven: next time
-        // A path it refuses carries the reason, which the control cycle reports.
-        Message why;
-        if (plan->Prepare(c, &why)) c = plan->command();
-        c.plan = plan;
+        ready = PrepareInSlot(&shared_->script_plans, &c);
+      } else if (c.type == CommandType::kSetTrajectory) {
+        ready = PrepareInSlot(&shared_->script_trajectories, &c);
       }
+      if (!ready) break;  // every slot is queued or driven: next time
       if (!shared_->commands.TryPush(c)) {
-        if (c.plan != nullptr) c.plan->Release();
+        ReleasePrepared(c);
         break;  // next time
       }
       ++next_;
@@ -405,12 +397,6 @@ struct TaskSetup {
   NodeSummary* summary_;
 };
 
-bool HasPaths(const Scenario& scenario) {
-  return std::any_of(scenario.commands.begin(), scenario.commands.end(), [](const TimedCommand& c) {
-    return c.command.type == CommandType::kFollowPath;
-  });
-}
-
 }  // namespace
 
 NodeSummary RunRealtimeNode(const Scenario& scenario, const NodeParts& parts, double duration_s,
@@ -427,7 +413,8 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, const NodeParts& parts, do
                "robot is the dynamic plant, driven by the duties");
   }
 
-  auto shared = std::make_unique<Shared>(p, HasPaths(scenario));
+  auto shared = std::make_unique<Shared>(p, HasCommand(scenario, CommandType::kFollowPath),
+                                         HasCommand(scenario, CommandType::kSetTrajectory));
   MonotonicClock clock;
   constexpr std::int64_t kGrid = kNs / 10;  // tasks start on the next 0.1 s after a 0.1 s margin
   const std::int64_t t0 = (clock.NowNs() / kGrid + 2) * kGrid;

@@ -19,6 +19,7 @@ some of them):
     bench_command_latency.json       tools/command_latency.sh's 4th argument
     bench_telemetry.json             tools/telemetry_bench.py --json
     bench_path_flood_N.json          tools/path_flood.py --points N --json
+    bench_trajectory_flood_N.json    tools/path_flood.py --command set_trajectory --points N --json
     bench_tune.txt                   diffctl tune --scenario output (text)
 
 and writes ROOT/bench/results.json (or --out) with `machine`, `compiler`,
@@ -335,17 +336,18 @@ def collect_path_flood(path, figs):
     if not isinstance(d, dict) or "flood" not in d or "idle" not in d:
         raise InputError(f"{path}: not tools/path_flood.py --json output (no idle/flood)")
     n = d.get("points", "?")
+    group = "trajectory_flood" if d.get("command") == "set_trajectory" else "path_flood"
     idle, flood = d["idle"], d["flood"]
     for run, r in (("idle", idle), ("flood", flood)):
         for key in ("exec_p99_us", "exec_max_us"):
             target = None
             if run == "flood" and key == "exec_p99_us" and is_number(idle.get("exec_p99_us")):
                 target = 2.0 * idle["exec_p99_us"] + 20.0  # within 2x (+20 us) of the idle run
-            figs.add(f"path_flood_{n}.{run}.{key}", r.get(key), "us", "lower", "path_flood", target)
-        figs.add(f"path_flood_{n}.{run}.overruns", r.get("overruns"), "", "lower", "path_flood",
+            figs.add(f"{group}_{n}.{run}.{key}", r.get(key), "us", "lower", group, target)
+        figs.add(f"{group}_{n}.{run}.overruns", r.get("overruns"), "", "lower", group,
                  0 if run == "flood" else None)
-    figs.add(f"path_flood_{n}.lines_per_s", d.get("lines_sent", 0) / max(d.get("seconds", 1), 1e-9),
-             "1/s", "higher", "path_flood")
+    figs.add(f"{group}_{n}.lines_per_s", d.get("lines_sent", 0) / max(d.get("seconds", 1), 1e-9),
+             "1/s", "higher", group)
     figs.used(path, os.path.dirname(path))
 
 
@@ -431,7 +433,8 @@ def collect(out_dir):
                       ("bench_command_latency.json", collect_command_latency),
                       ("bench_telemetry.json", collect_telemetry),
                       ("bench_path_flood_216.json", collect_path_flood),
-                      ("bench_path_flood_20000.json", collect_path_flood)):
+                      ("bench_path_flood_20000.json", collect_path_flood),
+                      ("bench_trajectory_flood_1000.json", collect_path_flood)):
         path = os.path.join(out_dir, fname)
         if os.path.exists(path):
             fn(path, figs)

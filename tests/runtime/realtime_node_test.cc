@@ -172,8 +172,8 @@ TEST(RealtimeNodeTest, PortHaltOrdersWithCommands) {
   }
 }
 
-// Point lists are copied into the port's slots: the caller's storage may go
-// at once; more points than a slot holds are refused.
+// Point lists are copied into the port's prepared slots: the caller's storage
+// may go at once; more points than planner.max_trajectory_points are refused.
 TEST(RealtimeNodeTest, PortCopiesPointsAndRefusesTooMany) {
   const Scenario s = LoadScenarioText("config: profiles/rac.yaml\n", "port.yaml", kRoot);
   std::atomic<bool> stop{false};
@@ -187,7 +187,8 @@ TEST(RealtimeNodeTest, PortCopiesPointsAndRefusesTooMany) {
       accepted = port.Submit(c, points, 1);
       points.assign(points.size(), Waypoint{9.0, 9.0, 0.0, false, 0.0});  // overwritten at once
     }
-    const std::vector<Waypoint> many(NodePort::kMaxPoints + 1);
+    const std::vector<Waypoint> many(
+        static_cast<std::size_t>(port.params().planner.max_trajectory_points) + 1);
     Command c;
     c.type = CommandType::kSetTrajectory;
     refused = !port.Submit(c, many, 1);
