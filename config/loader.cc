@@ -217,6 +217,8 @@ void ApplyConfigText(LoadState* st, const std::string& text, std::string_view na
   }
 }
 
+}  // namespace
+
 std::string ResolveConfigPath(const std::string& config, const std::string& base_dir,
                               std::string_view file, int line) {
   const fs::path p(config);
@@ -241,11 +243,14 @@ std::string ResolveConfigPath(const std::string& config, const std::string& base
   FailPlain(file, line, "config: file not found (got " + config + "; tried: " + list + ")");
 }
 
+namespace {
+
 Scenario LoadScenario(const std::string& text, const std::string& name,
                       const std::string& base_dir, std::span<const std::string> overrides) {
   LoadState st;
   st.file = name;
   st.scenario.path = name;
+  PrecheckPointLists(text, name, base_dir, overrides);
   const YAML::Node root = ParseYaml(text, name);
   EntryList entries;
   if (!root.IsNull()) {

@@ -40,6 +40,18 @@ using EntryList = std::vector<std::pair<YAML::Node, YAML::Node>>;
 
 // ---- Messages and the YAML tree (loader.cc) ------------------------------------
 
+// The config file a scenario's `config:` names (relative to the scenario's
+// directory, the current directory, then the source tree); throws
+// ConfigError at `file`:`line` when none exists.
+std::string ResolveConfigPath(const std::string& config, const std::string& base_dir,
+                              std::string_view file, int line);
+
+// Before the scenario's YAML tree is built (prescan.cc): a `commands[i].points`
+// list far longer than its planner key allows is refused with the full
+// load's message, in constant memory. Throws ConfigError.
+void PrecheckPointLists(const std::string& text, std::string_view name,
+                        const std::string& base_dir, std::span<const std::string> overrides);
+
 // The 1-based line of a node; `fallback` (the key's line) for an empty value,
 // whose mark points past it.
 int LineOf(const YAML::Node& node, int fallback = 1);

@@ -94,6 +94,12 @@ MiB allowed`). A command's point list is counted before its points are read:
 more than `planner.max_path_points` (`follow_path`) or
 `planner.max_trajectory_points` (`set_trajectory`) points is an error
 `<file>:<line>: commands[i].points: <n> points exceed <key> = <limit>`.
+A list of more than 65 536 points is counted even before the file's YAML
+tree is built, by a streaming pass in constant memory, and refused there
+with the same message when it exceeds its key (the config's value, with the
+scenario's `planner:` and `--set` over it): a tree costs about 50 times its
+text, so a 15 MiB file with a 500 000-point path is refused in 1.6 s and
+55 MB instead of 4 s and 750 MB.
 
 **Keys that do nothing.** The keys of the gain mode not chosen (`kx`, `ky`,
 `kh` under `controller.gains: bandwidth`; `bandwidth`, `damping`,

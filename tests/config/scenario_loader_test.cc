@@ -638,7 +638,56 @@ TEST(ScenarioInputSize, PointCountIsCheckedBeforeThePointsAreRead) {
               HasSubstr("commands[0].points: 30000 points exceed planner.max_path_points = 20000"));
 }
 
+// A list far longer than its planner key is refused before the YAML tree is
+// built (config/prescan.cc), with the full load's message: it is reported
+// even before an error earlier in the file, which only the tree would find.
+TEST(ScenarioInputSize, AHugeListIsRefusedBeforeTheTreeIsBuilt) {
+  const int n = 70000;  // over the pre-scan's threshold (65 536)
+  EXPECT_EQ(ScenarioErrorOf(PathScenario(n)),
+            "scenarios/x.yaml:7: commands[0].points: 70000 points exceed planner.max_path_points = "
+            "20000");
+  EXPECT_EQ(ScenarioErrorOf(PathScenario(n, "seed: abc\n")),
+            "scenarios/x.yaml:8: commands[0].points: 70000 points exceed planner.max_path_points = "
+            "20000");
+  // Without the pre-scan's verdict the first error is the tree's.
+  EXPECT_THAT(ScenarioErrorOf(PathScenario(100, "seed: abc\n")), HasSubstr("seed"));
+  // `cmd` after `points`, a set_trajectory: its own key.
+  std::string text = "commands:\n  - points:\n";
+  for (int i = 0; i < n; ++i) text += "      - [0." + std::to_string(i % 9) + ", 0]\n";
+  text += "    cmd: set_trajectory\n    t: 0\n";
+  EXPECT_EQ(ScenarioErrorOf(text),
+            "scenarios/x.yaml:3: commands[0].points: 70000 points exceed "
+            "planner.max_trajectory_points = 1000");
+}
+
+// The pre-scan takes the limits the full load would: the scenario's
+// `planner:` (wherever it is in the file) and `--set` raise them, and a
+// `--set commands=` replaces the file's lists.
+TEST(ScenarioInputSize, ThePreScanHonoursRaisedLimitsAndReplacedCommands) {
+  const int n = 70000;
+  const Scenario raised = Load(PathScenario(n) + "planner: {max_path_points: 80000}\n");
+  ASSERT_EQ(raised.commands.size(), 1u);
+  EXPECT_EQ(raised.commands[0].command.points.size(), static_cast<std::size_t>(n));
+  const std::vector<std::string> set = {"planner.max_path_points=80000"};
+  EXPECT_NO_THROW(LoadScenarioText(PathScenario(n), kName, "scenarios", set));
+  const std::vector<std::string> lower = {"planner.max_path_points=60000"};
+  EXPECT_THAT(ErrorOf([&] { LoadScenarioText(PathScenario(n), kName, "scenarios", lower); }),
+              HasSubstr("70000 points exceed planner.max_path_points = 60000"));
+  const std::vector<std::string> replaced = {"commands=[{t: 0, cmd: halt}]"};
+  EXPECT_NO_THROW(LoadScenarioText(PathScenario(n), kName, "scenarios", replaced));
+}
+
 class ScenarioFileSize : public TempFiles {};
+
+TEST_F(ScenarioFileSize, ThePreScanTakesTheConfigsLimits) {
+  Write("low.yaml", "planner: {max_path_points: 100}\n");
+  const std::string scenario = Write("s.yaml", PathScenario(70000, "config: low.yaml\n"));
+  EXPECT_EQ(ErrorOf([&] { LoadScenarioFile(scenario); }),
+            scenario + ":8: commands[0].points: 70000 points exceed planner.max_path_points = 100");
+  // A config that cannot be read is the full load's to report.
+  const std::string missing = Write("m.yaml", PathScenario(70000, "config: nowhere.yaml\n"));
+  EXPECT_THAT(ErrorOf([&] { LoadScenarioFile(missing); }), HasSubstr("config: file not found"));
+}
 
 TEST_F(ScenarioFileSize, AFileOverTheLimitIsRefusedBeforeItIsRead) {
   // A 20 MiB file of valid YAML: refused by its size, with the file and the limit.
