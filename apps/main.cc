@@ -133,8 +133,13 @@ CLI::App* AddTune(CLI::App& app, diffctl::TuneOptions* o) {
 CLI::App* AddRun(CLI::App& app, diffctl::RunOptions* o) {
   CLI::App* run = app.add_subcommand(
       "run",
-      "Run the controller in real time on the simulated robot (periodic SCHED_FIFO tasks; "
-      "Ctrl-C stops it with the log flushed and the timing summary printed).");
+      "Run the controller in real time on the simulated robot, or on a motor board with "
+      "--board (periodic SCHED_FIFO tasks; Ctrl-C stops it with the log flushed and the timing "
+      "summary printed).");
+  run->add_option("--board", o->board,
+                  "Drive the motor board on this serial device (/dev/ttyUSB0, /dev/ttyACM0, a pty; "
+                  "board.port; protocol in docs/board.md) instead of the simulated robot: "
+                  "odometry only, no simulated camera");
   run->add_option("--config", o->config_path,
                   "Robot config (default: the built-in defaults, the chapter's robot)")
       ->check(CLI::ExistingFile);

@@ -15,6 +15,7 @@
 #include "apps/output_path.h"
 #include "io/timing_json.h"
 #include "config/scenario.h"
+#include "io/board_drive.h"
 #include "io/command_server.h"
 #include "io/log_writer.h"
 #include "io/report.h"
@@ -85,7 +86,10 @@ void SetCommonServerOptions(const std::string& web_root, double telemetry_rate_h
   so->limits = params.server;
 }
 
-int RunRealtime(const RunOptions& o) {
+int RunRealtime(const RunOptions& options) {
+  RunOptions o = options;
+  // --board PORT is board.port, set after the config (a JSON string is YAML text).
+  if (!o.board.empty()) o.overrides.push_back("board.port=" + nlohmann::json(o.board).dump());
   Scenario scenario;
   if (!o.script_path.empty()) {
     if (!o.config_path.empty()) {
@@ -153,26 +157,57 @@ int RunRealtime(const RunOptions& o) {
   g_stop.store(false);
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
+  const std::string& board_port = scenario.params.board.port;
+  std::unique_ptr<BoardDrive> board;
+  if (!board_port.empty()) {
+    BoardDriveOptions bo;
+    bo.board = scenario.params.board;
+    bo.control_period_s = scenario.params.controller.period_s;
+    board = std::make_unique<BoardDrive>(bo);
+    if (!scenario.events.empty()) {
+      fmt::print(stderr, "diffctl: note: the scenario's events act on the simulated robot only: "
+                         "ignored with a motor board\n");
+    }
+  }
   if (!o.quiet) {
-    fmt::print(stderr, "diffctl: running {} in real time{} (Ctrl-C stops)\n",
-               o.script_path.empty() ? "the simulated robot" : o.script_path,
+    fmt::print(stderr, "diffctl: running {} in real time{}{} (Ctrl-C stops)\n",
+               o.script_path.empty() ? (board ? "the robot" : "the simulated robot") : o.script_path,
+               board ? fmt::format(" on the motor board at {} (odometry only)", board_port) : "",
                o.duration_s > 0.0 ? fmt::format(" for {} s", o.duration_s) : "");
   }
   auto status = [&](const NodeStatus& s) {
     if (o.quiet) return;
+    const std::string halted =
+        s.mode == MotionMode::kHalted ? fmt::format("  ({})", HaltReasonName(s.halt_reason)) : "";
+    if (board) {
+      const BoardHealth& h = board->Health();
+      fmt::print(stderr,
+                 "t {:7.1f} s  {:<8} estimate ({:+.3f}, {:+.3f}, {:+.3f})  board {} {} mV, "
+                 "{} bad frames, {} DUTY lost  overruns {}{}\n",
+                 s.t_s, MotionModeName(s.mode), s.estimate.x, s.estimate.y, s.estimate.h,
+                 BoardLinkStateName(h.state), h.battery_mv, h.host_bad_frames + h.board_rx_errors,
+                 h.duty_lost, s.overruns, halted);
+      return;
+    }
     fmt::print(stderr,
                "t {:7.1f} s  {:<8} estimate ({:+.3f}, {:+.3f}, {:+.3f})  truth ({:+.3f}, {:+.3f})  "
                "θ̂₁ {:.3g}  overruns {}{}\n",
                s.t_s, MotionModeName(s.mode), s.estimate.x, s.estimate.y, s.estimate.h, s.truth.x,
-               s.truth.y, s.theta[0], s.overruns,
-               s.mode == MotionMode::kHalted ? fmt::format("  ({})", HaltReasonName(s.halt_reason))
-                                             : std::string());
+               s.truth.y, s.theta[0], s.overruns, halted);
   };
-  // The robot: the simulated one (its plant, camera and events).
   MonotonicClock clock;
-  SimRobot robot(scenario, &clock);
-  const NodeSummary sum = RunRealtimeNode(scenario, NodeParts{robot, robot, &robot}, o.duration_s,
-                                          log.get(), g_stop, status, &hooks);
+  NodeSummary sum;
+  if (board) {
+    // The motor board: odometry only until a pose source is configured.
+    NoPoseSource no_poses;
+    sum = RunRealtimeNode(scenario, NodeParts{*board, no_poses, nullptr}, o.duration_s, log.get(),
+                          g_stop, status, &hooks);
+  } else {
+    // The simulated robot (its plant, camera and events).
+    SimRobot robot(scenario, &clock);
+    sum = RunRealtimeNode(scenario, NodeParts{robot, robot, &robot}, o.duration_s, log.get(),
+                          g_stop, status, &hooks);
+  }
   if (server) server->Stop();
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
@@ -203,6 +238,15 @@ int RunRealtime(const RunOptions& o) {
                "(arrival to the duty written)\n",
                h.count(), h.min_ns() * 1e-6, h.mean_ns() * 1e-6, h.Percentile(0.99) * 1e-6,
                h.max_ns() * 1e-6);
+  }
+  if (board) {
+    const BoardHealth& h = board->Health();
+    fmt::print("motor board {} ({}, firmware '{}', protocol {}): {} STATEs, {} opens, {} re-inits, "
+               "{} bad frames here, {} at the board, {} DUTY sent ({} dropped here, {} not applied), "
+               "status bits seen 0x{:02x}, battery {} mV\n",
+               board_port, BoardLinkStateName(h.state), h.firmware.data(), h.protocol_version,
+               h.states, h.opens, h.reinits, h.host_bad_frames, h.board_rx_errors,
+               board->duty_sent(), board->duty_dropped(), h.duty_lost, h.status_seen, h.battery_mv);
   }
   if (server) {
     const ServerCounters& c = server->counters();
@@ -249,6 +293,27 @@ int RunRealtime(const RunOptions& o) {
     j["final_mode"] = sum.final_mode;
     j["final_estimate"] = {sum.final_estimate.x, sum.final_estimate.y, sum.final_estimate.h};
     j["final_truth"] = {sum.final_truth.x, sum.final_truth.y, sum.final_truth.h};
+    if (board) {
+      const BoardHealth& h = board->Health();
+      j["board"] = {{"port", board_port},
+                    {"state", BoardLinkStateName(h.state)},
+                    {"firmware", h.firmware.data()},
+                    {"protocol_version", h.protocol_version},
+                    {"watchdog_ms", h.watchdog_ms},
+                    {"stream_period_us", h.stream_period_us},
+                    {"flags", h.flags},
+                    {"states", h.states},
+                    {"opens", h.opens},
+                    {"reinits", h.reinits},
+                    {"host_bad_frames", h.host_bad_frames},
+                    {"board_rx_errors", h.board_rx_errors},
+                    {"duty_sent", board->duty_sent()},
+                    {"duty_dropped", board->duty_dropped()},
+                    {"duty_not_applied", h.duty_lost},
+                    {"status_seen", h.status_seen},
+                    {"battery_mv", h.battery_mv},
+                    {"clock_offset_us", h.offset_ns * 1e-3}};
+    }
     j["timing"] = {{"control", TaskStatsToJson(sum.control)},
                    {"supervisor", TaskStatsToJson(sum.supervisor)},
                    {"physics", TaskStatsToJson(sum.physics)},

@@ -16,6 +16,9 @@
 namespace diffctl::loader_internal {
 namespace {
 
+// The longest text a key takes (a device path).
+constexpr std::size_t kMaxTextBytes = 4096;
+
 // A plain scalar read as a number (YAML 1.2 core schema: .nan, .inf too).
 std::optional<double> ScalarNumber(const YAML::Node& node) {
   if (!IsPlainScalar(node)) return std::nullopt;
@@ -92,6 +95,17 @@ ConfigValue ParseValue(const YAML::Node& node, const ValueSpec& spec, std::strin
     case KeyType::kInteger:
       value.numbers = {ParseNumber(node, spec, true, file, key, allowed, line)};
       return value;
+    case KeyType::kString: {
+      // Empty (`port:` or `port: ""`) is a valid text.
+      if (node.IsNull()) return value;
+      if (!IsPlainScalar(node)) Fail(file, line, key, "expected a text", Got(node), allowed);
+      if (node.Scalar().size() > kMaxTextBytes) {
+        Fail(file, line, key, "too long (at most " + std::to_string(kMaxTextBytes) + " bytes)",
+             Got(node), allowed);
+      }
+      value.text = node.Scalar();
+      return value;
+    }
     case KeyType::kBool: {
       const std::optional<bool> b = ScalarBool(node);
       if (!b) Fail(file, line, key, "expected true or false", Got(node), allowed);

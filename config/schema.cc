@@ -49,6 +49,8 @@ constexpr KeyType TypeOf() {
     return KeyType::kNumberList;
   } else if constexpr (std::is_same_v<T, std::optional<double>>) {
     return KeyType::kNumberOrAuto;
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    return KeyType::kString;
   } else {
     static_assert(IsOptional<T>::value, "unsupported field type");
     return KeyType::kListOrAuto;
@@ -71,7 +73,9 @@ constexpr int LengthOf() {
 template <typename T>
 ConfigValue ToValue(const T& field) {
   ConfigValue v;
-  if constexpr (std::is_same_v<T, Pose2>) {
+  if constexpr (std::is_same_v<T, std::string>) {
+    v.text = field;
+  } else if constexpr (std::is_same_v<T, Pose2>) {
     v.numbers = {field.x, field.y, field.h};
   } else if constexpr (IsStdArray<T>::value) {
     v.numbers.assign(field.begin(), field.end());
@@ -89,7 +93,9 @@ ConfigValue ToValue(const T& field) {
 
 template <typename T>
 void FromValue(const ConfigValue& v, T* field) {
-  if constexpr (std::is_same_v<T, Pose2>) {
+  if constexpr (std::is_same_v<T, std::string>) {
+    *field = v.text;
+  } else if constexpr (std::is_same_v<T, Pose2>) {
     *field = {v.numbers[0], v.numbers[1], v.numbers[2]};
   } else if constexpr (IsStdArray<T>::value) {
     for (std::size_t i = 0; i < field->size(); ++i) {
@@ -491,6 +497,36 @@ std::vector<KeySpec> BuildSchema() {
   k.push_back(MakeKey(DIFFCTL_FIELD(params.field.y_max_m),
                       {"field.y_max", "m", Closed(-1e4, 1e4), "upper y edge of the field"}));
 
+  // board: the motor board on a serial link, docs/board.md.
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.board.port),
+                      {"board.port", "", AnyFinite(),
+                       "the motor board's serial device (/dev/ttyUSB0, /dev/ttyACM0, a pty); "
+                       "empty: the simulated robot (diffctl run --board sets it)"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.board.baud),
+                      {"board.baud", "baud", AnyFinite(),
+                       "UART rate (USB CDC-ACM and ptys ignore it)", {}, {115200, 1000000}}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.board.watchdog_s),
+                      {"board.watchdog", "s", Closed(0.01, 5.0),
+                       "the board stops the motors when no DUTY came for this long (whole ms)"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.board.stream_period_s),
+                      {"board.stream_period", "s", Closed(0.0005, 0.1),
+                       "the board sends its counts this often (whole µs)"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.board.invert_left_encoder),
+                      {"board.invert_left_encoder", "", AnyFinite(),
+                       "the board negates the left wheel's counts"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.board.invert_right_encoder),
+                      {"board.invert_right_encoder", "", AnyFinite(),
+                       "the board negates the right wheel's counts"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.board.invert_left_motor),
+                      {"board.invert_left_motor", "", AnyFinite(),
+                       "the board negates the left wheel's duty"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.board.invert_right_motor),
+                      {"board.invert_right_motor", "", AnyFinite(),
+                       "the board negates the right wheel's duty"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.board.brake),
+                      {"board.brake", "", AnyFinite(),
+                       "stopped motors are shorted (brake) instead of left coasting"}));
+
   // plant (scenario only): the true robot, docs/config.md "plant".
   k.push_back(MakeKey(DIFFCTL_FIELD(plant.model), {"plant.model",
                                                    "",
@@ -623,6 +659,8 @@ std::vector<std::string_view> SectionNames(KeyScope scope) {
 std::string FormatValue(const ValueSpec& spec, const ConfigValue& value) {
   if (value.is_auto) return "auto";
   switch (spec.type) {
+    case KeyType::kString:
+      return value.text.empty() ? "\"\"" : value.text;
     case KeyType::kBool:
       return value.numbers.at(0) != 0.0 ? "true" : "false";
     case KeyType::kEnum:
@@ -660,6 +698,8 @@ std::string AllowedText(const ValueSpec& spec, bool with_unit) {
     return s;
   };
   switch (spec.type) {
+    case KeyType::kString:
+      return "a text";
     case KeyType::kBool:
       return "true, false";
     case KeyType::kEnum:

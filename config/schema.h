@@ -26,6 +26,7 @@ enum class KeyType {
   kNumberList,    // exactly `length` finite numbers
   kNumberOrAuto,  // a number, or `auto` (derived from other keys)
   kListOrAuto,    // a number list, or `auto`
+  kString,        // a text (a device path), in `text`
 };
 
 /// An interval of allowed values; each end may be open, closed or absent
@@ -66,6 +67,7 @@ struct ValueSpec {
 struct ConfigValue {
   bool is_auto = false;
   std::vector<double> numbers;
+  std::string text;  // kString
 
   bool operator==(const ConfigValue&) const = default;
 };

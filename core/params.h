@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <string>
 
 #include "core/kinematics.h"
 
@@ -162,6 +163,20 @@ struct ServerParams {
   int max_line_bytes = 1 << 20;  // a request line (a WebSocket message) at most this long
 };
 
+/// The motor board on a serial link (docs/board.md). An empty port: the
+/// simulated robot.
+struct BoardParams {
+  std::string port;                  // /dev/ttyUSB0, /dev/ttyACM0, a pty
+  int baud = 1'000'000;              // UART only (USB CDC-ACM and ptys ignore it)
+  double watchdog_s = 0.2;           // the board stops the motors without a DUTY this long
+  double stream_period_s = 0.002;    // the board sends STATE this often
+  bool invert_left_encoder = false;  // the board negates that wheel's counts
+  bool invert_right_encoder = false;
+  bool invert_left_motor = false;    // the board negates that wheel's duty
+  bool invert_right_motor = false;
+  bool brake = false;                // stopped motors shorted (brake), else coasting
+};
+
 /// The playing field: set_point targets must lie inside it.
 struct FieldParams {
   double x_min_m = -2.5;
@@ -183,6 +198,7 @@ struct Params {
   RuntimeParams runtime;
   ServerParams server;
   FieldParams field;
+  BoardParams board;
 };
 
 /// Planner ramps after "auto" is resolved from the limits (docs/math.md §10 P1).

@@ -37,6 +37,8 @@ const char* HaltReasonName(HaltReason reason) {
       return "control-task overruns (runtime.overrun_policy: halt)";
     case HaltReason::kFault:
       return "fault: a non-finite value in the control cycle";
+    case HaltReason::kLinkLost:
+      return "motor board link lost: no STATE for 3 board.stream_period + 1 controller.period";
   }
   return "?";
 }

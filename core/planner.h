@@ -43,6 +43,7 @@ enum class HaltReason : std::uint8_t {
   kWatchdog,  // a watched velocity command was not renewed within supervisor.command_timeout
   kOverruns,  // the control task's overrun policy (runtime.overrun_policy: halt)
   kFault,     // a non-finite value in the cycle
+  kLinkLost,  // the motor board's link is silent (runtime/drive.h Drive::Lost)
 };
 const char* HaltReasonName(HaltReason reason);
 

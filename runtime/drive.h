@@ -19,6 +19,10 @@ class Drive {
   virtual EncoderReading Read() = 0;
   /// Duty cycles [%], [-100, 100]; held until the next Write.
   virtual void Write(const WheelPair<double>& duty_pct) = 0;
+  /// True while the wheels cannot be trusted at `now_s` (seconds since the
+  /// control task's start): a motor board's link is silent. The node halts
+  /// the robot every cycle it is, with HaltReason::kLinkLost.
+  virtual bool Lost(double /*now_s*/) { return false; }
   /// Before the control task's first Read, off the control task (may block,
   /// allocate or throw): connect, configure. `t0_ns` (CLOCK_MONOTONIC) is when
   /// the control task starts.

@@ -17,6 +17,12 @@ class PoseSource {
   virtual bool Poll(double now_s, PoseFix* out) = 0;
 };
 
+/// No absolute pose: the estimate runs on odometry alone.
+class NoPoseSource : public PoseSource {
+ public:
+  bool Poll(double /*now_s*/, PoseFix* /*out*/) override { return false; }
+};
+
 /// The simulated camera (sim/camera.h) as a PoseSource.
 class SimCameraSource : public PoseSource {
  public:

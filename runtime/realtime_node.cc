@@ -170,8 +170,11 @@ class ControlTask {
     while (shared_->decisions.TryPop(&decision_)) have_decision = true;
     in.supervisor = have_decision ? &decision_ : nullptr;
     const bool overrun_halt = shared_->halt_requested.exchange(false, std::memory_order_acq_rel);
-    in.halt = port_halt || overrun_halt;
-    in.halt_reason = overrun_halt ? HaltReason::kOverruns : HaltReason::kCommand;
+    const bool link_lost = parts_.drive.Lost(t);
+    in.halt = port_halt || overrun_halt || link_lost;
+    in.halt_reason = link_lost      ? HaltReason::kLinkLost
+                     : overrun_halt ? HaltReason::kOverruns
+                                    : HaltReason::kCommand;
 
     const CycleRecord& r = cycle_.Step(in);
     parts_.drive.Write(r.duty_pct);

@@ -1,0 +1,289 @@
+#include "io/board_drive.h"
+
+#include <time.h>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+namespace diffctl {
+namespace {
+
+constexpr std::int64_t kNs = 1'000'000'000;
+constexpr std::int64_t kReopenEveryNs = kNs;         // an unplugged board is tried every second
+constexpr std::int64_t kHelloRetryNs = 250'000'000;  // no INFO / no STATE: HELLO again
+constexpr int kPollMs = 5;                           // the link thread's longest wait
+
+std::int64_t NowNs() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * kNs + ts.tv_nsec;
+}
+
+int RoundedMs(double s) { return static_cast<int>(std::lround(s * 1e3)); }
+int RoundedUs(double s) { return static_cast<int>(std::lround(s * 1e6)); }
+
+}  // namespace
+
+const char* BoardLinkStateName(BoardLinkState state) {
+  switch (state) {
+    case BoardLinkState::kClosed:
+      return "closed";
+    case BoardLinkState::kConnecting:
+      return "connecting";
+    case BoardLinkState::kStreaming:
+      return "streaming";
+    case BoardLinkState::kSilent:
+      return "silent";
+  }
+  return "?";
+}
+
+BoardDrive::BoardDrive(const BoardDriveOptions& options)
+    : options_(options),
+      loss_time_s_(3.0 * RoundedUs(options.board.stream_period_s) * 1e-6 +
+                   options.control_period_s) {}
+
+BoardDrive::~BoardDrive() {
+  stop_.store(true);
+  if (link_.joinable()) link_.join();
+}
+
+board::Config BoardDrive::WantedConfig() const {
+  const BoardParams& b = options_.board;
+  board::Config c;
+  c.watchdog_ms = static_cast<std::uint16_t>(
+      std::clamp(RoundedMs(b.watchdog_s), board::kWatchdogMinMs, board::kWatchdogMaxMs));
+  c.stream_period_us = static_cast<std::uint16_t>(std::clamp(
+      RoundedUs(b.stream_period_s), board::kStreamPeriodMinUs, board::kStreamPeriodMaxUs));
+  c.flags =
+      static_cast<std::uint8_t>((b.invert_left_encoder ? board::kFlagInvertLeftEncoder : 0) |
+                                (b.invert_right_encoder ? board::kFlagInvertRightEncoder : 0) |
+                                (b.invert_left_motor ? board::kFlagInvertLeftMotor : 0) |
+                                (b.invert_right_motor ? board::kFlagInvertRightMotor : 0) |
+                                (b.brake ? board::kFlagBrake : 0));
+  return c;
+}
+
+void BoardDrive::Activate(std::int64_t t0_ns) {
+  t0_ns_ = t0_ns;
+  std::string error;
+  if (!port_.Open(options_.board.port, options_.board.baud, &error)) {
+    throw std::runtime_error("the motor board: " + error);
+  }
+  health_.opens = 1;
+  StartHandshake(NowNs());
+  link_ = std::thread([this] { LinkLoop(); });
+  const std::int64_t deadline =
+      NowNs() + static_cast<std::int64_t>(options_.handshake_timeout_s * 1e9);
+  while (!configured_.load(std::memory_order_acquire) && NowNs() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  if (!configured_.load(std::memory_order_acquire)) {
+    stop_.store(true);
+    link_.join();
+    const BoardHealth& h = health_out_.Read();
+    throw std::runtime_error(
+        "the motor board on " + options_.board.port + " did not answer HELLO and CONFIG within " +
+        std::to_string(options_.handshake_timeout_s) + " s (" + std::to_string(h.host_bad_frames) +
+        " bad frames received; is it a diffctl board (docs/board.md), at board.baud = " +
+        std::to_string(options_.board.baud) + "?)");
+  }
+  // The first STATE, so that the control task starts from real counts.
+  const std::int64_t first =
+      NowNs() + static_cast<std::int64_t>(options_.handshake_timeout_s * 1e9);
+  while (samples_.Read().states == 0 && NowNs() < first) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  sample_ = samples_.front();
+}
+
+void BoardDrive::Deactivate() {
+  if (link_.joinable()) {
+    Send(board::Encode(board::Stop{}));
+    Send(board::Encode(board::Stop{}));
+    stop_.store(true);
+    link_.join();
+  }
+  port_.Close();
+}
+
+EncoderReading BoardDrive::Read() {
+  sample_ = samples_.Read();
+  return {{sample_.count_left, sample_.count_right},
+          static_cast<double>(sample_.latch_ns - t0_ns_) * 1e-9};
+}
+
+void BoardDrive::Write(const WheelPair<double>& duty_pct) {
+  board::Duty d;
+  d.seq = ++seq_;
+  d.left = board::DutyUnits(duty_pct.left);
+  d.right = board::DutyUnits(duty_pct.right);
+  const board::Wire w = board::Encode(d);
+  duty_sent_.store(duty_sent_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  if (port_.Write(w.view()) != static_cast<ssize_t>(w.size)) {
+    duty_dropped_.store(duty_dropped_.load(std::memory_order_relaxed) + 1,
+                        std::memory_order_relaxed);
+  }
+}
+
+bool BoardDrive::Lost(double now_s) {
+  if (sample_.states == 0) return true;
+  const double age_s = now_s - static_cast<double>(sample_.arrival_ns - t0_ns_) * 1e-9;
+  return age_s > loss_time_s_;
+}
+
+const BoardHealth& BoardDrive::Health() {
+  health_read_ = health_out_.Read();
+  return health_read_;
+}
+
+void BoardDrive::Send(const board::Wire& w) const { port_.Write(w.view()); }
+
+void BoardDrive::StartHandshake(std::int64_t now_ns) {
+  // A 0x00 first ends any partial frame the board holds; then HELLO.
+  static constexpr std::uint8_t kDelimiter[1] = {0x00};
+  port_.Write(kDelimiter);
+  Send(board::Encode(board::Hello{}));
+  handshake_ns_ = now_ns;
+  fresh_ = true;
+  offset_.Reset();
+  decoder_.Reset();
+  if (health_.state != BoardLinkState::kClosed || health_.states > 0) ++health_.reinits;
+  health_.state = BoardLinkState::kConnecting;
+}
+
+void BoardDrive::LinkLoop() {
+  std::array<std::uint8_t, 512> buffer{};
+  board::Frame frame;
+  const std::int64_t loss_ns = static_cast<std::int64_t>(loss_time_s_ * 1e9);
+  while (!stop_.load(std::memory_order_acquire)) {
+    const std::int64_t now = NowNs();
+    if (!port_.attached()) {
+      if (now >= next_open_ns_) {
+        std::string error;
+        if (port_.Open(options_.board.port, options_.board.baud, &error)) {
+          ++health_.opens;
+          StartHandshake(now);
+        } else {
+          next_open_ns_ = now + kReopenEveryNs;
+        }
+        health_out_.Write(health_);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(kPollMs * 4));
+      continue;
+    }
+    // HELLO again while the board is silent: after a reset it says nothing until then.
+    const bool silent = health_.state == BoardLinkState::kConnecting
+                            ? now - handshake_ns_ > kHelloRetryNs
+                            : now - health_.last_state_ns > std::max(loss_ns, kHelloRetryNs) &&
+                                  now - handshake_ns_ > kHelloRetryNs;
+    if (silent) {
+      if (health_.state == BoardLinkState::kStreaming) health_.state = BoardLinkState::kSilent;
+      const BoardLinkState keep = health_.state;
+      StartHandshake(now);
+      if (keep == BoardLinkState::kSilent) health_.state = keep;
+      health_out_.Write(health_);
+    }
+    if (!port_.WaitReadable(kPollMs)) continue;
+    const ssize_t n = port_.Read(buffer);
+    const std::int64_t arrival = NowNs();
+    if (n < 0) {  // unplugged
+      port_.Detach();
+      health_.state = BoardLinkState::kClosed;
+      next_open_ns_ = arrival + kReopenEveryNs;
+      health_out_.Write(health_);
+      continue;
+    }
+    for (ssize_t i = 0; i < n; ++i) {
+      if (decoder_.Push(buffer[static_cast<std::size_t>(i)], &frame)) OnFrame(frame, arrival);
+    }
+    if (static_cast<std::int64_t>(decoder_.errors()) != health_.host_bad_frames) {
+      health_.host_bad_frames = static_cast<std::int64_t>(decoder_.errors());
+      health_out_.Write(health_);
+    }
+  }
+}
+
+void BoardDrive::OnFrame(const board::Frame& f, std::int64_t arrival_ns) {
+  board::Info info;
+  board::State state;
+  if (board::Parse(f, &state)) {
+    OnState(state, arrival_ns);
+  } else if (board::Parse(f, &info)) {
+    health_.protocol_version = info.protocol_version;
+    health_.watchdog_ms = info.watchdog_ms;
+    health_.stream_period_us = info.stream_period_us;
+    health_.flags = info.flags;
+    std::memcpy(health_.firmware.data(), info.firmware.data(), info.firmware.size());
+    health_.firmware[8] = '\0';
+    const board::Config want = WantedConfig();
+    if (info.watchdog_ms == want.watchdog_ms && info.stream_period_us == want.stream_period_us &&
+        info.flags == want.flags) {
+      if (health_.state == BoardLinkState::kConnecting) health_.state = BoardLinkState::kStreaming;
+      configured_.store(true, std::memory_order_release);
+    } else {
+      Send(board::Encode(want));  // the board answers with INFO again
+    }
+    health_out_.Write(health_);
+  } else {
+    decoder_.Reject();  // a frame type the host does not take, or a short body
+  }
+}
+
+void BoardDrive::OnState(const board::State& s, std::int64_t arrival_ns) {
+  if ((s.status & board::kStatusReset) != 0 && arrival_ns - handshake_ns_ > kHelloRetryNs) {
+    // A board that reset (and streams anyway): HELLO and CONFIG again.
+    StartHandshake(arrival_ns);
+  }
+  if (fresh_) {
+    last_t_us_ = s.t_us;
+    last_raw_left_ = s.count_left;
+    last_raw_right_ = s.count_right;
+    last_rx_errors_ = s.rx_errors;
+    have_seq_ = false;
+    fresh_ = false;
+  }
+  // Unwrapping: differences modulo 2³² (counts signed, the clock unsigned).
+  board_ns_ += static_cast<std::int64_t>(static_cast<std::uint32_t>(s.t_us - last_t_us_)) * 1000;
+  last_t_us_ = s.t_us;
+  next_.count_left += static_cast<std::int32_t>(static_cast<std::uint32_t>(s.count_left) -
+                                                static_cast<std::uint32_t>(last_raw_left_));
+  next_.count_right += static_cast<std::int32_t>(static_cast<std::uint32_t>(s.count_right) -
+                                                 static_cast<std::uint32_t>(last_raw_right_));
+  last_raw_left_ = s.count_left;
+  last_raw_right_ = s.count_right;
+  health_.board_rx_errors += static_cast<std::uint8_t>(s.rx_errors - last_rx_errors_);
+  last_rx_errors_ = s.rx_errors;
+  if (have_seq_ && s.last_seq != last_applied_seq_) {
+    health_.duty_lost += static_cast<std::uint8_t>(s.last_seq - last_applied_seq_ - 1);
+  }
+  last_applied_seq_ = s.last_seq;
+  have_seq_ = true;
+
+  offset_.Add(board_ns_, arrival_ns);
+  // The latch time on our clock, never before the previous one (a new,
+  // smaller offset must not make the odometry's time run backwards).
+  const std::int64_t latch = std::max(board_ns_ + offset_.offset_ns(), last_latch_ns_);
+  last_latch_ns_ = latch;
+  next_.latch_ns = latch;
+  next_.arrival_ns = arrival_ns;
+  next_.last_seq = s.last_seq;
+  next_.status = s.status;
+  ++next_.states;
+  samples_.Write(next_);
+
+  ++health_.states;
+  health_.last_state_ns = arrival_ns;
+  health_.status = s.status;
+  health_.status_seen |= s.status;
+  health_.battery_mv = s.battery_mv;
+  health_.offset_ns = offset_.offset_ns();
+  if (health_.state == BoardLinkState::kSilent && configured_.load(std::memory_order_relaxed)) {
+    health_.state = BoardLinkState::kStreaming;
+  }
+  health_out_.Write(health_);
+}
+
+}  // namespace diffctl
