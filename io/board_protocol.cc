@@ -101,7 +101,8 @@ std::size_t CobsEncode(std::span<const std::uint8_t> in, std::span<std::uint8_t>
   if (out.size() < in.size() + in.size() / 254 + 1) return 0;
   std::size_t code_at = 0, o = 1;
   std::uint8_t code = 1;
-  for (const std::uint8_t byte : in) {
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const std::uint8_t byte = in[i];
     if (byte == 0) {
       out[code_at] = code;
       code_at = o++;
@@ -111,6 +112,7 @@ std::size_t CobsEncode(std::span<const std::uint8_t> in, std::span<std::uint8_t>
     out[o++] = byte;
     if (++code == 0xFF) {
       out[code_at] = code;
+      if (i + 1 == in.size()) return o;  // a full block that ends the data: no code after it
       code_at = o++;
       code = 1;
     }
