@@ -13,6 +13,7 @@
 #include <fmt/format.h>
 #include <CLI/CLI.hpp>
 
+#include "apps/board_emu.h"
 #include "apps/replay.h"
 #include "apps/report.h"
 #include "apps/rt_bench.h"
@@ -52,6 +53,7 @@ struct Options {
   diffctl::SendOptions send;
   diffctl::ReportCliOptions report;
   diffctl::ReplayOptions replay;
+  diffctl::BoardEmuOptions board_emu;
   CheckOptions check;
 };
 
@@ -64,6 +66,7 @@ struct Subcommands {
   CLI::App* send;
   CLI::App* report;
   CLI::App* replay;
+  CLI::App* board_emu;
   CLI::App* check;
 };
 
@@ -263,6 +266,58 @@ CLI::App* AddReplay(CLI::App& app, diffctl::ReplayOptions* o) {
   return replay;
 }
 
+CLI::App* AddBoardEmu(CLI::App& app, diffctl::BoardEmuOptions* o) {
+  CLI::App* emu = app.add_subcommand(
+      "board-emu",
+      "Emulate a motor board on a pseudo-terminal: the simulated dynamic robot behind the serial "
+      "protocol of docs/board.md. Prints 'diffctl board-emu: /dev/pts/N' first, then answers a "
+      "host that opens that port; Ctrl-C stops.");
+  emu->add_option("--config", o->config_path,
+                  "Robot config (default: the built-in defaults, the chapter's robot)")
+      ->check(CLI::ExistingFile);
+  emu->add_option("--script", o->script_path,
+                  "Use this scenario's robot, plant and plant events (kidnap, block_wheel, push) "
+                  "at their times; its commands are the host's to send")
+      ->check(CLI::ExistingFile);
+  emu->add_option("--set", o->overrides, "Override a key, SECTION.KEY=VALUE (as for sim)");
+  emu->add_option("--link", o->link_path,
+                  "Also make PATH a symbolic link to the pseudo-terminal (an existing symlink is "
+                  "replaced, any other file is not); removed at the end")
+      ->type_name("PATH");
+  emu->add_option("--duration", o->duration_s, "Stop after S seconds (default: Ctrl-C)")
+      ->check(CLI::Range(0.0, 1e7));
+  emu->add_option("--drop", o->drop_probability,
+                  "Lose each byte the board sends with probability P")
+      ->check(CLI::Range(0.0, 1.0));
+  emu->add_option("--corrupt", o->corrupt_probability,
+                  "Flip one bit of each byte the board sends with probability P")
+      ->check(CLI::Range(0.0, 1.0));
+  emu->add_option("--seed", o->seed, "Seed of --drop and --corrupt (default 1)");
+  emu->add_option("--freeze-encoder", o->freeze_encoder,
+                  "Stop this wheel's encoder counting, from --freeze-at")
+      ->check(CLI::IsMember({"left", "right"}));
+  emu->add_option("--freeze-at", o->freeze_at_s,
+                  "Seconds after the start when --freeze-encoder stops (default 0)")
+      ->check(CLI::Range(0.0, 1e7));
+  emu->add_option("--reset-at", o->reset_at_s,
+                  "Reset the board S seconds after the start: defaults, counts and clock from 0, "
+                  "silent until the next HELLO")
+      ->check(CLI::Range(0.0, 1e7));
+  emu->add_option("--unplug-at", o->unplug_at_s,
+                  "Pull the cable S seconds after the start: the port goes away (and the --link), "
+                  "the motors stop; after --unplug-for a new port (its path printed again) and a "
+                  "board as after power-up")
+      ->check(CLI::Range(0.0, 1e7));
+  emu->add_option("--unplug-for", o->unplug_for_s, "Seconds unplugged (default 1)")
+      ->check(CLI::Range(0.0, 1e6));
+  emu->add_option("--clock-start", o->clock_start_us,
+                  "The board clock at the start [µs], 0 to 4294967295 (e.g. 4294901760 to see "
+                  "t_us wrap after 65 ms)")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{0xFFFFFFFF}));
+  emu->add_flag("-q,--quiet", o->quiet, "No status lines nor summary (the path is still printed)");
+  return emu;
+}
+
 CLI::App* AddCheck(CLI::App& app, CheckOptions* o) {
   CLI::App* check =
       app.add_subcommand("check", "Validate a config or scenario file and report the first error.");
@@ -274,10 +329,11 @@ CLI::App* AddCheck(CLI::App& app, CheckOptions* o) {
 }
 
 Subcommands AddSubcommands(CLI::App& app, Options* o) {
-  return {AddSim(app, &o->sim),     AddTune(app, &o->tune),
-          AddRun(app, &o->run),     AddRtBench(app, &o->rt_bench, &o->no_mlock),
-          AddSend(app, &o->send),   AddReport(app, &o->report),
-          AddReplay(app, &o->replay), AddCheck(app, &o->check)};
+  return {AddSim(app, &o->sim),       AddTune(app, &o->tune),
+          AddRun(app, &o->run),       AddRtBench(app, &o->rt_bench, &o->no_mlock),
+          AddSend(app, &o->send),     AddReport(app, &o->report),
+          AddReplay(app, &o->replay), AddBoardEmu(app, &o->board_emu),
+          AddCheck(app, &o->check)};
 }
 
 int RunCheck(const CheckOptions& o) {
@@ -304,6 +360,7 @@ int Dispatch(const Subcommands& sub, Options& o) {
     if (sub.send->parsed()) return diffctl::RunSend(o.send);
     if (sub.report->parsed()) return diffctl::RunReport(o.report);
     if (sub.replay->parsed()) return diffctl::RunReplay(o.replay);
+    if (sub.board_emu->parsed()) return diffctl::RunBoardEmu(o.board_emu);
     if (sub.check->parsed()) return RunCheck(o.check);
   } catch (const std::exception& e) {
     fmt::print(stderr, "diffctl: error: {}\n", e.what());

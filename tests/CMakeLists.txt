@@ -25,3 +25,7 @@ add_test(NAME DocsWords COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/docs_te
 add_test(NAME DocsCitations COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/docs_test.py citations
                                     --bin $<TARGET_FILE:diffctl>)
 add_test(NAME DocsTestSelfTest COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/docs_test.py selftest)
+# `diffctl board-emu` through its pseudo-terminal (tests/apps/board_emu_test.py): 3 s of real time.
+add_test(NAME BoardEmulatorPtyTest COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/board_emu_test.py
+                                           $<TARGET_FILE:diffctl>)
+set_tests_properties(BoardEmulatorPtyTest PROPERTIES TIMEOUT 30)

@@ -1,0 +1,342 @@
+#include "apps/board_emu.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "config/scenario.h"
+
+namespace diffctl {
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnBoardEmuSignal(int) { g_stop.store(true); }
+
+std::string Errno(const char* what) { return fmt::format("{}: {}", what, std::strerror(errno)); }
+
+// A pseudo-terminal in raw mode. The emulator keeps a descriptor of the slave
+// side open itself: without one, the master reads EIO (a hang-up) whenever
+// the host closes the port, and bytes written meanwhile are lost; with one, the
+// host may close and reopen the port as it would a serial port.
+class Pty {
+ public:
+  Pty() {
+    master_ = posix_openpt(O_RDWR | O_NOCTTY);
+    if (master_ < 0)
+      throw std::runtime_error(Errno("cannot open a pseudo-terminal (posix_openpt)"));
+    if (grantpt(master_) != 0 || unlockpt(master_) != 0) {
+      const std::string e = Errno("cannot unlock the pseudo-terminal");
+      Close();
+      throw std::runtime_error(e);
+    }
+    const char* name = ptsname(master_);
+    if (name == nullptr) {
+      const std::string e = Errno("cannot name the pseudo-terminal (ptsname)");
+      Close();
+      throw std::runtime_error(e);
+    }
+    path_ = name;
+    slave_ = open(path_.c_str(), O_RDWR | O_NOCTTY | O_CLOEXEC);
+    termios tio{};
+    if (slave_ < 0 || tcgetattr(slave_, &tio) != 0) {
+      const std::string e = Errno(fmt::format("cannot open '{}'", path_).c_str());
+      Close();
+      throw std::runtime_error(e);
+    }
+    // Bytes as they are: no echo, no line editing, no CR/LF translation.
+    cfmakeraw(&tio);
+    if (tcsetattr(slave_, TCSANOW, &tio) != 0) {
+      const std::string e = Errno(fmt::format("cannot make '{}' raw", path_).c_str());
+      Close();
+      throw std::runtime_error(e);
+    }
+    const int flags = fcntl(master_, F_GETFL);
+    if (flags < 0 || fcntl(master_, F_SETFL, flags | O_NONBLOCK) != 0 ||
+        fcntl(master_, F_SETFD, FD_CLOEXEC) != 0) {
+      const std::string e = Errno("cannot make the pseudo-terminal non-blocking");
+      Close();
+      throw std::runtime_error(e);
+    }
+  }
+  ~Pty() { Close(); }
+  Pty(const Pty&) = delete;
+  Pty& operator=(const Pty&) = delete;
+
+  int master() const { return master_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  void Close() {
+    if (slave_ >= 0) close(slave_);
+    if (master_ >= 0) close(master_);
+    slave_ = master_ = -1;
+  }
+  int master_ = -1, slave_ = -1;
+  std::string path_;
+};
+
+// --link PATH: a symlink to the pty, replaced when it is a symlink already
+// (one left by an earlier run), never when it is anything else.
+class Link {
+ public:
+  Link(std::string link, std::string target) : link_(std::move(link)), target_(std::move(target)) {
+    if (link_.empty()) return;
+    struct stat st {};
+    if (lstat(link_.c_str(), &st) == 0 && !S_ISLNK(st.st_mode)) {
+      throw std::runtime_error(fmt::format(
+          "--link '{}': the file exists and is not a symbolic link (not replaced)", link_));
+    }
+    // A new link beside it, renamed over it: the path is never missing while
+    // an old link is replaced.
+    const std::string tmp = fmt::format("{}.{}.tmp", link_, getpid());
+    unlink(tmp.c_str());
+    if (symlink(target_.c_str(), tmp.c_str()) != 0 || rename(tmp.c_str(), link_.c_str()) != 0) {
+      const std::string e =
+          Errno(fmt::format("--link '{}': cannot make the symbolic link", link_).c_str());
+      unlink(tmp.c_str());
+      throw std::runtime_error(e);
+    }
+  }
+  // Removed only while it still points to this pty (another run may have
+  // taken the name since).
+  ~Link() {
+    if (link_.empty()) return;
+    std::array<char, 4096> buf{};
+    const ssize_t n = readlink(link_.c_str(), buf.data(), buf.size() - 1);
+    if (n >= 0 && std::string(buf.data(), static_cast<std::size_t>(n)) == target_) {
+      unlink(link_.c_str());
+    }
+  }
+  Link(const Link&) = delete;
+  Link& operator=(const Link&) = delete;
+
+ private:
+  std::string link_, target_;
+};
+
+// The pty and its link, made and lost together (plugged in, unplugged).
+struct Port {
+  Pty pty;
+  Link link;
+  explicit Port(const std::string& link_path) : link(link_path, pty.path()) {}
+};
+
+std::unique_ptr<Port> PlugIn(const std::string& link_path) {
+  auto port = std::make_unique<Port>(link_path);
+  // The first line on stdout, flushed: a script reads the path from it.
+  fmt::print("diffctl board-emu: {}\n", port->pty.path());
+  std::fflush(stdout);
+  return port;
+}
+
+// Ctrl-C and SIGTERM end the loop, for as long as it runs.
+struct StopOnSignals {
+  StopOnSignals() {
+    g_stop.store(false);
+    std::signal(SIGINT, OnBoardEmuSignal);
+    std::signal(SIGTERM, OnBoardEmuSignal);
+  }
+  ~StopOnSignals() {
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+  }
+  StopOnSignals(const StopOnSignals&) = delete;
+  StopOnSignals& operator=(const StopOnSignals&) = delete;
+};
+
+std::int64_t NowNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
+}
+
+void SleepUntil(std::int64_t t_ns) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(t_ns / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(t_ns % 1'000'000'000);
+  clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);  // EINTR: the loop looks again
+}
+
+// Everything the host has written so far, into the board.
+void ReadHost(int fd, BoardEmulator* emu) {
+  std::array<std::uint8_t, 4096> buf{};
+  for (;;) {
+    const ssize_t n = read(fd, buf.data(), buf.size());
+    if (n > 0) {
+      emu->Receive({buf.data(), static_cast<std::size_t>(n)});
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n == 0 || errno == EAGAIN || errno == EWOULDBLOCK || errno == EIO) return;
+    throw std::runtime_error(Errno("reading the pseudo-terminal"));
+  }
+}
+
+// The board's bytes out; what the pty does not take now is lost, as from a
+// UART whose host does not keep up. Returns the bytes lost.
+std::uint64_t WriteHost(int fd, BoardEmulator* emu) {
+  std::array<std::uint8_t, 4096> buf{};
+  std::uint64_t lost = 0;
+  for (std::size_t n; (n = emu->Transmit(buf)) > 0;) {
+    std::size_t done = 0;
+    while (done < n) {
+      const ssize_t w = write(fd, buf.data() + done, n - done);
+      if (w > 0) {
+        done += static_cast<std::size_t>(w);
+        continue;
+      }
+      if (w < 0 && errno == EINTR) continue;
+      if (w < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EIO) {
+        throw std::runtime_error(Errno("writing the pseudo-terminal"));
+      }
+      break;
+    }
+    lost += n - done;
+  }
+  return lost;
+}
+
+// Combinations of options that the parser cannot check one by one.
+void CheckCombinations(const BoardEmuOptions& o) {
+  if (!o.config_path.empty() && !o.script_path.empty()) {
+    throw std::runtime_error("give --config or --script, not both (a script names its config)");
+  }
+  if (!o.freeze_encoder.empty() && o.freeze_encoder != "left" && o.freeze_encoder != "right") {
+    throw std::runtime_error(
+        fmt::format("--freeze-encoder must be left or right, got '{}'", o.freeze_encoder));
+  }
+  if (o.freeze_at_s >= 0.0 && o.freeze_encoder.empty()) {
+    throw std::runtime_error("--freeze-at needs --freeze-encoder left|right");
+  }
+  if (o.unplug_for_s >= 0.0 && o.unplug_at_s < 0.0) {
+    throw std::runtime_error("--unplug-for needs --unplug-at");
+  }
+}
+
+Scenario LoadRobot(const BoardEmuOptions& o) {
+  if (!o.script_path.empty()) return LoadScenarioFile(o.script_path, o.overrides);
+  // The robot alone: a scenario text with only its config.
+  std::string text;
+  if (!o.config_path.empty()) text = "config: " + o.config_path + "\n";
+  return LoadScenarioText(text, "diffctl board-emu", ".", o.overrides);
+}
+
+BoardEmulatorOptions EmulatorOptionsOf(const BoardEmuOptions& o) {
+  BoardEmulatorOptions e;
+  e.clock_start_us = static_cast<std::uint32_t>(o.clock_start_us);
+  e.drop_probability = o.drop_probability;
+  e.corrupt_probability = o.corrupt_probability;
+  e.seed = o.seed;
+  if (!o.freeze_encoder.empty()) {
+    e.freeze_encoder = o.freeze_encoder == "left" ? FrozenEncoder::kLeft : FrozenEncoder::kRight;
+  }
+  e.freeze_at_s = std::max(0.0, o.freeze_at_s);
+  e.reset_at_s = o.reset_at_s;
+  return e;
+}
+
+// What the real-time loop measured.
+struct LoopResult {
+  double elapsed_s = 0.0;
+  std::uint64_t bytes_lost = 0;  // the pty did not take them
+};
+
+// The board in real time until --duration or a signal: its physics steps
+// follow the monotonic clock, each turn of the loop advancing the emulator
+// by the whole steps due since the start, so a late wake-up is caught up,
+// not lost. *port is the plugged-in port, null while unplugged.
+LoopResult RunLoop(const BoardEmuOptions& o, double rate_hz, BoardEmulator* emu,
+                   std::unique_ptr<Port>* port) {
+  const double unplug_for_s = o.unplug_for_s >= 0.0 ? o.unplug_for_s : 1.0;
+  const double step_s = 1.0 / rate_hz;
+  const auto step_ns = static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
+  const std::int64_t t0 = NowNs();
+  std::int64_t next = t0, steps_done = 0;
+  bool unplug_done = false;
+  double replug_at_s = 0.0;
+  LoopResult r;
+  while (!g_stop.load()) {
+    const std::int64_t now = NowNs();
+    r.elapsed_s = static_cast<double>(now - t0) * 1e-9;
+    if (o.duration_s > 0.0 && r.elapsed_s >= o.duration_s) break;
+    if (*port) ReadHost((*port)->pty.master(), emu);
+    if (!unplug_done && o.unplug_at_s >= 0.0 && r.elapsed_s >= o.unplug_at_s) {
+      // The cable out: the host's port goes away, the board loses power, the
+      // robot rolls on with its motors unpowered.
+      unplug_done = true;
+      emu->PowerOff();
+      port->reset();
+      replug_at_s = r.elapsed_s + unplug_for_s;
+      if (!o.quiet) fmt::print(stderr, "diffctl: unplugged for {} s\n", unplug_for_s);
+    }
+    if (!*port && r.elapsed_s >= replug_at_s) {
+      *port = PlugIn(o.link_path);  // a new pty: its path may differ
+      emu->PowerOn();               // as after power-up: silent until a HELLO
+    }
+    const std::int64_t due = (now - t0) / step_ns;
+    if (due > steps_done) {
+      emu->Advance(static_cast<double>(due - steps_done) * step_s);
+      steps_done = due;
+    }
+    if (*port) r.bytes_lost += WriteHost((*port)->pty.master(), emu);
+    next += step_ns;
+    if (next <= now) next = now + step_ns;  // far behind: on from now
+    SleepUntil(next);
+  }
+  return r;
+}
+
+}  // namespace
+
+int RunBoardEmu(const BoardEmuOptions& o) {
+  CheckCombinations(o);
+  const Scenario scenario = LoadRobot(o);
+  for (const std::string& w : scenario.warnings) fmt::print(stderr, "diffctl: note: {}\n", w);
+  BoardEmulator emu(scenario, EmulatorOptionsOf(o));
+  const StopOnSignals signals;  // before the link exists: a signal never leaves it behind
+  std::unique_ptr<Port> port = PlugIn(o.link_path);
+  if (!o.quiet) {
+    fmt::print(stderr, "diffctl: a motor board on {}{}{} (Ctrl-C stops)\n", port->pty.path(),
+               o.link_path.empty() ? "" : fmt::format(", linked as {}", o.link_path),
+               o.duration_s > 0.0 ? fmt::format(" for {} s", o.duration_s) : "");
+  }
+  const LoopResult r = RunLoop(o, scenario.params.runtime.physics_rate_hz, &emu, &port);
+  port.reset();  // the link removed before the summary
+
+  if (!o.quiet) {
+    const BoardCounters& c = emu.counters();
+    const Pose2& p = emu.pose();
+    std::string faults;
+    if (c.bytes_dropped + c.bytes_corrupted > 0) {
+      faults = fmt::format(", {} bytes dropped and {} corrupted by injection", c.bytes_dropped,
+                           c.bytes_corrupted);
+    }
+    fmt::print(stderr,
+               "diffctl board-emu: {:.2f} s, {} frames received, {} rx errors, {} STATEs sent, {} "
+               "watchdog trips, {} resets, {} bytes lost (the host did not read){}, final pose "
+               "({:+.3f} m, {:+.3f} m, {:+.3f} rad)\n",
+               r.elapsed_s, c.frames_received, c.rx_errors, c.states_sent, c.watchdog_trips,
+               c.resets, r.bytes_lost, faults, p.x, p.y, p.h);
+  }
+  return 0;
+}
+
+}  // namespace diffctl
