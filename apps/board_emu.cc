@@ -330,10 +330,10 @@ int RunBoardEmu(const BoardEmuOptions& o) {
                            c.bytes_corrupted);
     }
     fmt::print(stderr,
-               "diffctl board-emu: {:.2f} s, {} frames received, {} rx errors, {} STATEs sent, {} "
+               "diffctl board-emu: {:.2f} s, {} frames received ({} DUTY, {} STOP), {} rx errors, {} STATEs sent, {} "
                "watchdog trips, {} resets, {} bytes lost (the host did not read){}, final pose "
                "({:+.3f} m, {:+.3f} m, {:+.3f} rad)\n",
-               r.elapsed_s, c.frames_received, c.rx_errors, c.states_sent, c.watchdog_trips,
+               r.elapsed_s, c.frames_received, c.duty_received, c.stop_received, c.rx_errors, c.states_sent, c.watchdog_trips,
                c.resets, r.bytes_lost, faults, p.x, p.y, p.h);
   }
   return 0;

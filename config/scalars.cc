@@ -98,7 +98,7 @@ ConfigValue ParseValue(const YAML::Node& node, const ValueSpec& spec, std::strin
     case KeyType::kString: {
       // Empty (`port:` or `port: ""`) is a valid text.
       if (node.IsNull()) return value;
-      if (!IsPlainScalar(node)) Fail(file, line, key, "expected a text", Got(node), allowed);
+      if (!node.IsScalar()) Fail(file, line, key, "expected a text", Got(node), allowed);
       if (node.Scalar().size() > kMaxTextBytes) {
         Fail(file, line, key, "too long (at most " + std::to_string(kMaxTextBytes) + " bytes)",
              Got(node), allowed);

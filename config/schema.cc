@@ -509,7 +509,7 @@ std::vector<KeySpec> BuildSchema() {
                       {"board.watchdog", "s", Closed(0.01, 5.0),
                        "the board stops the motors when no DUTY came for this long (whole ms)"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.board.stream_period_s),
-                      {"board.stream_period", "s", Closed(0.0005, 0.1),
+                      {"board.stream_period", "s", Closed(0.0005, 0.065),
                        "the board sends its counts this often (whole µs)"}));
   k.push_back(MakeKey(DIFFCTL_FIELD(params.board.invert_left_encoder),
                       {"board.invert_left_encoder", "", AnyFinite(),

@@ -139,6 +139,7 @@ void BoardEmulator::Handle(const board::Frame& f) {
       board::Stop m;
       if (!board::Parse(f, &m)) break;
       ++counters_.frames_received;
+      ++counters_.stop_received;
       StopMotors();
       watchdog_armed_ = true;  // a STOP feeds the watchdog; only a DUTY ends its stop
       watchdog_fed_ns_ = now;

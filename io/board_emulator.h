@@ -85,6 +85,7 @@ struct BoardCounters {
   std::uint64_t frames_received = 0;  // messages carried out (HELLO, CONFIG, DUTY, STOP)
   std::uint64_t rx_errors = 0;        // bad COBS, bad CRC, unknown type, short body
   std::uint64_t duty_received = 0;
+  std::uint64_t stop_received = 0;
   std::uint64_t duty_clamped = 0;  // DUTYs with a value beyond ±10 000
   std::uint64_t infos_sent = 0;
   std::uint64_t states_sent = 0;

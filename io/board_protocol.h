@@ -1,5 +1,5 @@
 // The motor board's wire protocol v1 (docs/board.md): COBS-framed messages
-// with a CRC-16/CCITT-FALSE, between the host (io/board_link.h) and a board
+// with a CRC-16/CCITT-FALSE, between the host (io/board_drive.h) and a board
 // (the reference firmware, io/board_emulator.h, or anyone's board built from
 // docs/board.md). Pure functions and a byte-at-a-time frame decoder: no I/O,
 // no allocation, fuzzable (fuzz/board_fuzz.cc).
@@ -48,7 +48,9 @@ inline constexpr std::uint8_t kStatusOverCurrent = 1u << 5;  // where the board 
 
 // Limits of CONFIG.
 inline constexpr int kWatchdogMinMs = 10, kWatchdogMaxMs = 5000;
-inline constexpr int kStreamPeriodMinUs = 500, kStreamPeriodMaxUs = 100'000;
+// The protocol's range for stream_period_us says 500–100 000, but the field
+// is a u16: 65 535 µs is the longest period a CONFIG can carry.
+inline constexpr int kStreamPeriodMinUs = 500, kStreamPeriodMaxUs = 65'535;
 /// Duty units: 0.01 % of full PWM; ±kDutyFull is full forward / reverse.
 inline constexpr int kDutyFull = 10'000;
 

@@ -128,3 +128,14 @@ field:
   x_max: 2.5                              # [m] upper x edge of the field
   y_min: -2                               # [m] lower y edge of the field
   y_max: 2                                # [m] upper y edge of the field
+
+board:
+  port: ""                                # [-] serial device of the motor board; empty: the simulated robot
+  baud: 1000000                           # [baud] UART rate (USB CDC-ACM and ptys ignore it)
+  watchdog: 0.2                           # [s] the board stops the motors without a DUTY this long
+  stream_period: 0.002                    # [s] the board sends its counts this often
+  invert_left_encoder: false              # [-] the board negates the left wheel's counts
+  invert_right_encoder: false             # [-] the board negates the right wheel's counts
+  invert_left_motor: false                # [-] the board negates the left wheel's duty
+  invert_right_motor: false               # [-] the board negates the right wheel's duty
+  brake: false                            # [-] stopped motors shorted instead of coasting

@@ -29,3 +29,7 @@ add_test(NAME DocsTestSelfTest COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/
 add_test(NAME BoardEmulatorPtyTest COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/board_emu_test.py
                                            $<TARGET_FILE:diffctl>)
 set_tests_properties(BoardEmulatorPtyTest PROPERTIES TIMEOUT 30)
+# `diffctl run --board` on `diffctl board-emu` (tests/apps/board_run_test.py): 5 runs, ~45 s of real time.
+add_test(NAME BoardRunTest COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/board_run_test.py
+                                   $<TARGET_FILE:diffctl>)
+set_tests_properties(BoardRunTest PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)

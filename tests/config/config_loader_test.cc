@@ -86,7 +86,7 @@ TEST(ConfigLoader, UnknownKeyAtEachLevel) {
       ConfigErrorOf("field: {}\nplnner:\n  speed: 1\n"),
       AllOf(StartsWith("profiles/a.yaml:2: unknown key 'plnner' (known sections of a config: "
                        "robot, motor, encoder, limits, controller, planner,"),
-            HasSubstr("field)")));
+            HasSubstr("field, board)")));
   EXPECT_THAT(
       ConfigErrorOf("runtime:\n  priorities:\n    contrl: 80\n"),
       AllOf(StartsWith("profiles/a.yaml:3: unknown key 'runtime.priorities.contrl'"),

@@ -56,7 +56,8 @@ TEST(Schema, PathsAreUniqueAndDocumented) {
 TEST(Schema, SectionsAreInTheDocumentedOrder) {
   const std::vector<std::string_view> config = {"robot",      "motor",   "encoder",    "limits",
                                                 "controller", "planner", "supervisor", "ekf",
-                                                "runtime",    "server",  "field"};
+                                                "runtime",    "server",  "field",
+                                                "board"};
   EXPECT_EQ(SectionNames(KeyScope::kConfig), config);
   EXPECT_EQ(SectionNames(KeyScope::kScenario), (std::vector<std::string_view>{"plant", "vision"}));
 }
@@ -68,6 +69,9 @@ ConfigValue OtherValue(const KeySpec& key, const ConfigValue& now) {
   switch (v.type) {
     case KeyType::kBool:
       other.numbers = {now.numbers[0] != 0.0 ? 0.0 : 1.0};
+      return other;
+    case KeyType::kString:
+      other.text = now.text + "/dev/x";
       return other;
     case KeyType::kEnum:
       other.numbers = {std::fmod(now.numbers[0] + 1.0, static_cast<double>(v.choices.size()))};
