@@ -134,6 +134,36 @@ bool BoardDrive::Lost(double now_s) {
   return age_s > loss_time_s_;
 }
 
+void BoardDrive::PublishHealth() {
+  health_out_.Write(health_);
+  health_ctl_.Write(health_);
+}
+
+bool BoardDrive::ReadLink(double now_s, LinkHealth* out) {
+  const BoardHealth& h = health_ctl_.Read();
+  const char* name = BoardLinkStateName(h.state);
+  out->state.fill('\0');
+  for (std::size_t i = 0; name[i] != '\0' && i + 1 < out->state.size(); ++i) out->state[i] = name[i];
+  std::copy_n(h.firmware.begin(), out->firmware.size(), out->firmware.begin());
+  out->protocol_version = h.protocol_version;
+  out->lost = Lost(now_s);
+  out->state_age_s = sample_.states > 0 ? now_s - static_cast<double>(sample_.arrival_ns - t0_ns_) * 1e-9
+                                        : NAN;
+  out->states = h.states;
+  out->opens = h.opens;
+  out->reinits = h.reinits;
+  out->bad_frames_host = h.host_bad_frames;
+  out->bad_frames_board = h.board_rx_errors;
+  out->duty_sent = duty_sent();
+  out->duty_dropped = duty_dropped();
+  out->duty_not_applied = h.duty_lost;
+  out->status = h.status;
+  out->status_seen = h.status_seen;
+  out->battery_mv = h.battery_mv;
+  out->clock_offset_us = static_cast<double>(h.offset_ns) * 1e-3;
+  return true;
+}
+
 const BoardHealth& BoardDrive::Health() {
   health_read_ = health_out_.Read();
   return health_read_;
@@ -169,7 +199,7 @@ void BoardDrive::LinkLoop() {
         } else {
           next_open_ns_ = now + kReopenEveryNs;
         }
-        health_out_.Write(health_);
+        PublishHealth();
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(kPollMs * 4));
       continue;
@@ -184,7 +214,7 @@ void BoardDrive::LinkLoop() {
       const BoardLinkState keep = health_.state;
       StartHandshake(now);
       if (keep == BoardLinkState::kSilent) health_.state = keep;
-      health_out_.Write(health_);
+      PublishHealth();
     }
     if (!port_.WaitReadable(kPollMs)) continue;
     const ssize_t n = port_.Read(buffer);
@@ -193,7 +223,7 @@ void BoardDrive::LinkLoop() {
       port_.Detach();
       health_.state = BoardLinkState::kClosed;
       next_open_ns_ = arrival + kReopenEveryNs;
-      health_out_.Write(health_);
+      PublishHealth();
       continue;
     }
     for (ssize_t i = 0; i < n; ++i) {
@@ -201,7 +231,7 @@ void BoardDrive::LinkLoop() {
     }
     if (static_cast<std::int64_t>(decoder_.errors()) != health_.host_bad_frames) {
       health_.host_bad_frames = static_cast<std::int64_t>(decoder_.errors());
-      health_out_.Write(health_);
+      PublishHealth();
     }
   }
 }
@@ -226,7 +256,7 @@ void BoardDrive::OnFrame(const board::Frame& f, std::int64_t arrival_ns) {
     } else {
       Send(board::Encode(want));  // the board answers with INFO again
     }
-    health_out_.Write(health_);
+    PublishHealth();
   } else {
     decoder_.Reject();  // a frame type the host does not take, or a short body
   }
@@ -283,7 +313,7 @@ void BoardDrive::OnState(const board::State& s, std::int64_t arrival_ns) {
   if (health_.state == BoardLinkState::kSilent && configured_.load(std::memory_order_relaxed)) {
     health_.state = BoardLinkState::kStreaming;
   }
-  health_out_.Write(health_);
+  PublishHealth();
 }
 
 }  // namespace diffctl

@@ -83,6 +83,7 @@ class BoardDrive final : public Drive {
   EncoderReading Read() override;
   void Write(const WheelPair<double>& duty_pct) override;
   bool Lost(double now_s) override;
+  bool ReadLink(double now_s, LinkHealth* out) override;
   /// Opens the port, starts the link thread and waits for the board to
   /// confirm CONFIG; throws std::runtime_error naming the port and the cause.
   void Activate(std::int64_t t0_ns) override;
@@ -99,6 +100,7 @@ class BoardDrive final : public Drive {
 
  private:
   void LinkLoop();
+  void PublishHealth();  // to Health() and ReadLink()
   void Send(const board::Wire& w) const;
   void StartHandshake(std::int64_t now_ns);
   void OnFrame(const board::Frame& f, std::int64_t arrival_ns);
@@ -136,6 +138,7 @@ class BoardDrive final : public Drive {
 
   TripleBuffer<BoardSample> samples_;     // link → control
   TripleBuffer<BoardHealth> health_out_;  // link → Health()
+  TripleBuffer<BoardHealth> health_ctl_;  // link → ReadLink (the control task)
   BoardHealth health_read_;
 };
 

@@ -263,6 +263,12 @@ bool FrameDecoder::Push(std::uint8_t byte, Frame* out) {
   return true;
 }
 
+const char* StatusBitName(int bit) {
+  static constexpr const char* kNames[8] = {"watchdog", "bad_transition", "rx_error", "reset",
+                                            "clamped",  "over_current",   "bit6",     "bit7"};
+  return bit >= 0 && bit < 8 ? kNames[bit] : "?";
+}
+
 std::int16_t DutyUnits(double duty_pct) {
   if (!std::isfinite(duty_pct)) return 0;
   const double units =

@@ -165,6 +165,10 @@ class FrameDecoder {
   std::uint64_t errors_ = 0;
 };
 
+/// The name of STATE status bit `bit` (0…5: "watchdog", "bad_transition",
+/// "rx_error", "reset", "clamped", "over_current"); "bit6", "bit7" beyond.
+const char* StatusBitName(int bit);
+
 /// Host duty [%] (−100…100) to board units, rounded and clamped.
 std::int16_t DutyUnits(double duty_pct);
 

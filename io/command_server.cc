@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <future>
 #include <pthread.h>
@@ -10,6 +11,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "io/board_protocol.h"
 #include "io/server_impl.h"
 #include "io/timing_json.h"
 
@@ -95,6 +97,34 @@ nlohmann::ordered_json PoseJson(const Pose2& p) { return {p.x, p.y, p.h}; }
 
 }  // namespace
 
+// A motor board's link in `status` (docs/protocol.md "status", docs/board.md).
+static nlohmann::ordered_json LinkJson(const LinkHealth& l) {
+  auto bits = [](std::uint8_t b) {
+    nlohmann::ordered_json names = nlohmann::ordered_json::array();
+    for (int i = 0; i < 8; ++i) {
+      if ((b >> i) & 1) names.push_back(board::StatusBitName(i));
+    }
+    return names;
+  };
+  nlohmann::ordered_json j;
+  j["state"] = l.state.data();
+  j["lost"] = l.lost;
+  j["firmware"] = l.firmware.data();
+  j["protocol_version"] = l.protocol_version;
+  j["state_age_ms"] = std::isfinite(l.state_age_s) ? nlohmann::ordered_json(l.state_age_s * 1e3)
+                                                   : nlohmann::ordered_json(nullptr);
+  j["states"] = l.states;
+  j["bad_frames"] = {{"host", l.bad_frames_host}, {"board", l.bad_frames_board}};
+  j["duty"] = {{"sent", l.duty_sent}, {"dropped", l.duty_dropped}, {"not_applied", l.duty_not_applied}};
+  j["status"] = bits(l.status);
+  j["status_seen"] = bits(l.status_seen);
+  j["battery_mv"] = l.battery_mv;
+  j["opens"] = l.opens;
+  j["reinits"] = l.reinits;
+  j["clock_offset_us"] = l.clock_offset_us;
+  return j;
+}
+
 std::string CommandServer::Impl::StatusBody() {
   NodePort& port = *this->port;
   const ServerCounters& c = counters;
@@ -137,6 +167,7 @@ std::string CommandServer::Impl::StatusBody() {
   nlohmann::ordered_json timing;
   for (NodeTask t : kNodeTasks) timing[NodeTaskName(t)] = TaskStatsToJson(port.Stats(t));
   j["timing"] = timing;
+  if (s.has_link) j["board"] = LinkJson(s.link);
   j["command_latency_us"] = HistogramBriefJson(port.CommandLatency());
   j["connections"] = {{"open", c.open.load(std::memory_order_relaxed)},
                       {"accepted", c.connections.load(std::memory_order_relaxed)},

@@ -612,6 +612,16 @@ void CommandServer::Impl::TelemetryTick() {
   j["reason"] = s.mode == MotionMode::kHalted ? nlohmann::ordered_json(HaltReasonName(s.halt_reason))
                                               : nlohmann::ordered_json(nullptr);
   j["vision"] = s.vision ? 1 : 0;
+  if (s.has_link) {
+    // The link's health, brief (status has all of it).
+    j["board"] = {{"state", s.link.state.data()},
+                  {"lost", s.link.lost},
+                  {"age_ms", std::isfinite(s.link.state_age_s) ? s.link.state_age_s * 1e3 : -1.0},
+                  {"bad", s.link.bad_frames_host + s.link.bad_frames_board},
+                  {"duty_lost", s.link.duty_dropped + s.link.duty_not_applied},
+                  {"status", s.link.status},
+                  {"battery_mv", s.link.battery_mv}};
+  }
   if (frames_built++ % kTimingEvery == 0) {
     nlohmann::ordered_json timing;
     for (NodeTask t : kNodeTasks) {

@@ -15,6 +15,7 @@
 #include "core/message.h"
 #include "config/scenario.h"
 #include "core/planner.h"
+#include "runtime/drive.h"
 #include "runtime/timing_stats.h"
 
 namespace diffctl {
@@ -51,6 +52,8 @@ struct LiveStatus {
   std::int64_t last_script_command = -1;  // index into the script's commands
   std::int64_t last_port_command = -1;    // seq of the server's command
   bool last_from_port = false;            // which of the two was applied last
+  bool has_link = false;                  // the drive is a motor board: its link's health
+  LinkHealth link;
 };
 
 /// The node's tasks, for their timing statistics.

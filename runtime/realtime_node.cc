@@ -250,6 +250,9 @@ class ControlTask {
     st.theta = r.theta;
     st.cycles = cycles_;
     st.halt_reason = r.halt_reason;
+    const bool has_link = parts_.drive.ReadLink(t, &link_);
+    st.has_link = has_link;
+    st.link = link_;
     shared_->status.Publish();
     LiveStatus& live = shared_->live.back();
     live.t_s = t;
@@ -271,6 +274,8 @@ class ControlTask {
     live.last_script_command = last_script_;
     live.last_port_command = last_port_;
     live.last_from_port = last_from_port_;
+    live.has_link = has_link;
+    live.link = link_;
     live.reference = r.reference.twist;
     live.desired = r.desired;
     live.measured = r.measured;
@@ -297,6 +302,7 @@ class ControlTask {
   std::array<std::int64_t, kMaxCommandsPerCycle> arrivals_{};  // 0: a script's command
   std::size_t num_commands_ = 0;
   SupervisorDecision decision_;
+  LinkHealth link_;
   std::int64_t cycles_ = 0;
   std::int64_t discard_below_ = 0, from_port_ = 0, discarded_ = 0;
   std::int64_t last_script_ = -1, last_port_ = -1;

@@ -36,6 +36,8 @@ struct NodeStatus {
   MracTheta theta{};
   HaltReason halt_reason = HaltReason::kNone;
   std::int64_t cycles = 0, overruns = 0;
+  bool has_link = false;  // a motor board's link health
+  LinkHealth link;
 };
 
 struct NodeSummary {
