@@ -14,7 +14,8 @@ const std::string& LogHeader() {
   static const std::string header =
       "t,x,y,h,x_est,y_est,h_est,p_xx,p_xy,p_xh,p_yy,p_yh,p_hh,x_ref,y_ref,h_ref,e_x,e_y,e_h,"
       "v_ref,w_ref,v_d,w_d,v,w,tau_l,tau_r,duty_l,duty_r,theta_1,theta_2,theta_3,theta_4,"
-      "vision,mode,a_l,a_r,g_track,a_ref,alpha_ref,cross_track,saturated,fault";
+      "vision,mode,a_l,a_r,g_track,a_ref,alpha_ref,cross_track,saturated,fault,"
+      "link_age_ms,link_lost,link_bad_frames,link_duty_lost,board_status,battery_mv";
   return header;
 }
 
@@ -58,6 +59,11 @@ void Empty(std::string* row, int count) { row->append(static_cast<size_t>(count)
 }  // namespace
 
 void CsvLogWriter::OnCycle(const CycleRecord& r, const Pose2& truth, double cross_track_m) {
+  OnCycle(r, truth, cross_track_m, nullptr);
+}
+
+void CsvLogWriter::OnCycle(const CycleRecord& r, const Pose2& truth, double cross_track_m,
+                           const LinkHealth* link) {
   std::string& row = row_;
   row.clear();
   Field(&row, r.t_s);
@@ -102,7 +108,19 @@ void CsvLogWriter::OnCycle(const CycleRecord& r, const Pose2& truth, double cros
   Field(&row, r.reference.accel.w);
   Field(&row, cross_track_m);
   row.append(r.clamped || r.wheel_saturated || r.duty_saturated ? "1," : "0,");
-  row.append(r.fault ? "1\n" : "0\n");
+  row.append(r.fault ? "1," : "0,");
+  if (link != nullptr) {
+    Field(&row, link->state_age_s * 1e3);
+    row.append(link->lost ? "1," : "0,");
+    Field(&row, static_cast<double>(link->bad_frames_host + link->bad_frames_board));
+    Field(&row, static_cast<double>(link->duty_dropped + link->duty_not_applied));
+    Field(&row, link->status);
+    Field(&row, link->battery_mv);
+    row.back() = '\n';
+  } else {
+    Empty(&row, 5);
+    row.push_back('\n');
+  }
   std::fwrite(row.data(), 1, row.size(), file_);
 }
 

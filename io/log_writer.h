@@ -21,6 +21,9 @@ class CsvLogWriter : public CycleSink {
   CsvLogWriter& operator=(const CsvLogWriter&) = delete;
 
   void OnCycle(const CycleRecord& record, const Pose2& true_pose, double cross_track_m) override;
+  /// With a motor board: its link's columns filled (docs/log.md).
+  void OnCycle(const CycleRecord& record, const Pose2& true_pose, double cross_track_m,
+               const LinkHealth* link) override;
   /// Flushes and closes; throws std::runtime_error when the disk failed.
   void Close();
 

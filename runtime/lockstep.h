@@ -14,6 +14,7 @@
 #include "config/scenario.h"
 #include "core/gain_design.h"
 #include "core/control_cycle.h"
+#include "runtime/drive.h"
 
 namespace diffctl {
 
@@ -24,6 +25,12 @@ class CycleSink {
   /// `true_pose`: the plant's pose at the cycle's start time;
   /// `cross_track_m`: the metric's sample of this cycle, NaN when none.
   virtual void OnCycle(const CycleRecord& record, const Pose2& true_pose, double cross_track_m) = 0;
+  /// The same with the drive's link health of that cycle (a motor board's;
+  /// null without one). By default the link is not recorded.
+  virtual void OnCycle(const CycleRecord& record, const Pose2& true_pose, double cross_track_m,
+                       const LinkHealth* /*link*/) {
+    OnCycle(record, true_pose, cross_track_m);
+  }
   /// After the last cycle, before RunLockstep stops its clock (a sink that
   /// works in the background completes its work here, so the run's wall
   /// time includes it). May throw.

@@ -24,6 +24,8 @@ constexpr std::size_t kPortSlots = 32;  // commands a server may have queued at 
 struct LogRow {
   CycleRecord record;
   Pose2 truth;
+  bool has_link = false;
+  LinkHealth link;
 };
 
 // A server's command with its place in the server's sequence.
@@ -239,7 +241,8 @@ class ControlTask {
     Pose2 truth{NAN, NAN, NAN};
     const bool has_truth = parts_.sim != nullptr;
     if (has_truth) truth = parts_.sim->Latest().pose;
-    if (!shared_->log.TryPush({r, truth})) {
+    const bool has_link = parts_.drive.ReadLink(t, &link_);
+    if (!shared_->log.TryPush({r, truth, has_link, link_})) {
       shared_->log_dropped.fetch_add(1, std::memory_order_relaxed);
     }
     NodeStatus& st = shared_->status.back();
@@ -250,7 +253,6 @@ class ControlTask {
     st.theta = r.theta;
     st.cycles = cycles_;
     st.halt_reason = r.halt_reason;
-    const bool has_link = parts_.drive.ReadLink(t, &link_);
     st.has_link = has_link;
     st.link = link_;
     shared_->status.Publish();
@@ -446,7 +448,7 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, const NodeParts& parts, do
   auto log_body = [&] {
     LogRow row;
     while (shared->log.TryPop(&row)) {
-      if (log != nullptr) log->OnCycle(row.record, row.truth, NAN);
+      if (log != nullptr) log->OnCycle(row.record, row.truth, NAN, row.has_link ? &row.link : nullptr);
       ++log_rows;
     }
   };
