@@ -84,6 +84,36 @@ function decodeTiming(v) {
   return out;
 }
 
+export const BOARD_STATES = new Set(["streaming", "connecting", "silent", "closed"]);
+
+const isCount = (v) => Number.isInteger(v) && v >= 0;
+
+/**
+ * A motor board's link (docs/board.md), in the frames of a run that drives
+ * one (io/web_server.cc). Every field is null when missing or of the wrong
+ * type (a warning when present); an unknown state is kept, with a warning.
+ */
+function decodeBoard(v, warnings) {
+  if (!isObj(v)) return null;
+  const field = (key, check) => {
+    if (!(key in v) || v[key] === null || v[key] === undefined) return null;
+    if (check(v[key])) return v[key];
+    warnings.push(`board.${key}: unexpected value`);
+    return null;
+  };
+  const state = field("state", (x) => typeof x === "string");
+  if (state !== null && !BOARD_STATES.has(state)) warnings.push(`board.state: unknown state '${state}'`);
+  return {
+    state,
+    lost: field("lost", (x) => typeof x === "boolean"),
+    age_ms: field("age_ms", isNum),
+    bad: field("bad", isCount),
+    duty_lost: field("duty_lost", isCount),
+    status: field("status", (x) => isCount(x) && x <= 255),
+    battery_mv: field("battery_mv", isCount),
+  };
+}
+
 function decodeFrame(m, warnings) {
   if (!isNum(m.t)) return { invalid: "frame without a finite number t" };
   const pose = numArray(m.pose, 3);
@@ -114,6 +144,7 @@ function decodeFrame(m, warnings) {
     vision: m.vision === 1 || m.vision === true ? 1 : 0,
     dropped: isNum(m.dropped) ? m.dropped : null,
     timing: opt(m, "timing", decodeTiming, warnings),
+    board: opt(m, "board", (v) => decodeBoard(v, warnings), warnings),
   };
 }
 

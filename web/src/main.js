@@ -10,6 +10,7 @@ import { VelocityPad } from "./velpad.js";
 import { Plots } from "./plots.js";
 import { Connection, wsUrlFor, tokenFromHash } from "./connection.js";
 import { applyMotionControls, takesMotion } from "./controls.js";
+import { formatBoard } from "./board.js";
 import * as P from "./protocol.js";
 
 const $ = (id) => document.getElementById(id);
@@ -444,6 +445,25 @@ function fmtPose(p) {
   return `${p[0].toFixed(3)}, ${p[1].toFixed(3)} m  ${((p[2] * 180) / Math.PI).toFixed(1)}°`;
 }
 
+/** The "motor board" group: shown only while the frames carry a board (src/board.js). */
+function updateBoard(f) {
+  const b = formatBoard(f?.board);
+  $("st-board").hidden = !b;
+  if (!b) return;
+  const link = $("st-board-link");
+  link.className = b.error ? "board-error" : "board-ok";
+  link.title = b.stateTitle;
+  $("st-board-state").textContent = b.state;
+  $("st-board-age").textContent = b.age;
+  $("st-board-battery").textContent = b.battery;
+  $("st-board-bad").textContent = b.bad;
+  $("st-board-bad-wrap").classList.toggle("has-warn", b.badWarn);
+  $("st-board-duty").textContent = b.dutyLost;
+  $("st-board-duty-wrap").classList.toggle("has-warn", b.dutyLostWarn);
+  $("st-board-status").textContent = b.status;
+  $("st-board-status-wrap").classList.toggle("has-warn", b.statusWarn);
+}
+
 function updateStatus() {
   const c = $("st-conn");
   let label = conn_.state;
@@ -465,6 +485,7 @@ function updateStatus() {
     $("st-sigma").textContent = s < 0.01 ? `${(s * 1000).toFixed(2)} mm` : `${(s * 100).toFixed(2)} cm`;
   } else $("st-sigma").textContent = "—";
   $("st-vision").textContent = f ? (f.vision ? "fused" : "odometry") : "—";
+  updateBoard(f);
   $("st-dropped").textContent = String(store.dropped());
   $("st-rate").textContent = store.messageRate(performance.now()).toFixed(0);
   $("st-bad").textContent = String(store.bad);

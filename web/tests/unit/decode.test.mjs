@@ -172,3 +172,60 @@ test("history: the trails as [x, y] lists; bad points skipped with a warning, ne
   assert.deepEqual(odd.msg.trail, []);
   assert.deepEqual(odd.warnings, ["trail: not a list"]);
 });
+
+const BOARD = { state: "streaming", lost: false, age_ms: 3.42, bad: 2, duty_lost: 1, status: 0b010001, battery_mv: 7412 };
+
+test("board: a motor board's link, as io/web_server.cc sends it", () => {
+  const d = decodeMessage(JSON.stringify({ ...FRAME, board: BOARD }));
+  assert.equal(d.kind, "frame");
+  assert.deepEqual(d.warnings, []);
+  assert.deepEqual(d.msg.board, BOARD);
+  const first = decodeMessage(JSON.stringify({ ...FRAME, board: { ...BOARD, state: "connecting", lost: true, age_ms: -1, battery_mv: 0 } }));
+  assert.deepEqual(first.warnings, []);
+  assert.equal(first.msg.board.age_ms, -1); // no STATE yet
+  assert.equal(first.msg.board.lost, true);
+  assert.equal(first.msg.board.battery_mv, 0);
+});
+
+test("board: absent (the simulated robot) or null is null, without a warning", () => {
+  for (const m of [FRAME, { ...FRAME, board: null }]) {
+    const d = decodeMessage(JSON.stringify(m));
+    assert.equal(d.kind, "frame");
+    assert.equal(d.msg.board, null);
+    assert.deepEqual(d.warnings, []);
+  }
+});
+
+test("board: not an object is null with a warning, the frame kept", () => {
+  for (const board of ["streaming", 3, true, [1, 2], []]) {
+    const d = decodeMessage(JSON.stringify({ ...FRAME, board }));
+    assert.equal(d.kind, "frame", JSON.stringify(board));
+    assert.equal(d.msg.board, null);
+    assert.deepEqual(d.warnings, ["board: unexpected value"]);
+    assert.deepEqual(d.msg.pose, FRAME.pose);
+  }
+});
+
+test("board: wrong types are null with a warning each, missing fields null; never thrown", () => {
+  const d = decodeMessage(JSON.stringify({
+    ...FRAME,
+    board: { state: 1, lost: "false", age_ms: "3", bad: "2", duty_lost: -1, status: 256, battery_mv: 7.5 },
+  }));
+  assert.equal(d.kind, "frame");
+  assert.deepEqual(d.msg.board, { state: null, lost: null, age_ms: null, bad: null, duty_lost: null, status: null, battery_mv: null });
+  assert.equal(d.warnings.length, 7, JSON.stringify(d.warnings));
+  assert.ok(d.warnings.every((w) => w.startsWith("board.")));
+  const some = decodeMessage(JSON.stringify({ ...FRAME, board: { state: "silent", lost: true, extra: { x: 1 } } }));
+  assert.deepEqual(some.msg.board, { state: "silent", lost: true, age_ms: null, bad: null, duty_lost: null, status: null, battery_mv: null });
+  assert.deepEqual(some.warnings, []);
+  const empty = decodeMessage(JSON.stringify({ ...FRAME, board: {} }));
+  assert.equal(empty.msg.board.state, null);
+  assert.deepEqual(empty.warnings, []);
+  const unknown = decodeMessage(JSON.stringify({ ...FRAME, board: { ...BOARD, state: "rebooting" } }));
+  assert.equal(unknown.msg.board.state, "rebooting");
+  assert.deepEqual(unknown.warnings, ["board.state: unknown state 'rebooting'"]);
+  // Numbers JSON cannot carry as numbers arrive as null.
+  const inf = decodeMessage(`{"type":"frame","t":1,"pose":[0,0,0],"board":{"age_ms":1e999}}`);
+  assert.equal(inf.kind, "frame");
+  assert.equal(inf.msg.board.age_ms, null);
+});
