@@ -18,6 +18,7 @@ import math
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -62,9 +63,10 @@ def scenario(tmp, name, commands):
     return path
 
 
-def run(tmp, link, script, duration, *extra, term_after=None):
+def run(tmp, link, script, duration, *extra, term_after=None, during=None):
     summary = os.path.join(tmp, "run.json")
-    args = [BIN, "run", "--board", link, "--script", script, "--no-http", "--no-listen",
+    listen = [] if "--listen" in extra else ["--no-listen"]
+    args = [BIN, "run", "--board", link, "--script", script, "--no-http", *listen,
             "--summary", summary, "-q", *extra]
     if duration is not None:
         args += ["--duration", str(duration)]
@@ -72,6 +74,8 @@ def run(tmp, link, script, duration, *extra, term_after=None):
     if term_after is not None:
         time.sleep(term_after)
         proc.send_signal(signal.SIGTERM)
+    if during is not None:
+        during(proc)
     out, err = proc.communicate(timeout=60)
     if proc.returncode != 0:
         raise RuntimeError(f"diffctl run failed ({proc.returncode}): {err}")
@@ -106,12 +110,38 @@ with tempfile.TemporaryDirectory() as tmp:
     e = stop_emu(emu)
     check("SIGTERM sends STOP", e["stop"] >= 1, e["err"])
 
-    # 3. Corrupted bytes are counted and the motion goes on.
+    # 3. Corrupted bytes are counted (in the summary, in status, in the log)
+    #    and the motion goes on.
     emu, link = start_emu(tmp, "--corrupt", "0.002", "--seed", "7")
     s = scenario(tmp, "c.yaml", ["{t: 0.2, cmd: set_point, x: 0.4, y: 0.0}"])
-    sm, _ = run(tmp, link, s, 5.0)
+    log = os.path.join(tmp, "c.csv")
+    status = {}
+
+    def ask_status(proc):
+        for line in proc.stderr:
+            m = re.search(r"commands on 127\.0\.0\.1:(\d+)", line)
+            if m:
+                break
+        time.sleep(3.0)  # (a status mid-run: its figures are checked, not its time)
+        with socket.create_connection(("127.0.0.1", int(m.group(1))), timeout=5) as c:
+            c.sendall(b'{"cmd": "status"}\n')
+            status.update(json.loads(c.makefile().readline()))
+
+    sm, _ = run(tmp, link, s, 5.0, "--log", log, "--listen", "127.0.0.1:0", during=ask_status)
     e = stop_emu(emu)
     b = sm["board"]
+    sb = status.get("board", {})
+    check("status has the board's link", sb.get("state") == "streaming" and sb.get("firmware") == "emu"
+          and sb.get("bad_frames", {}).get("host", 0) > 0 and 0 <= sb.get("state_age_ms", -1) < 50,
+          json.dumps(sb))
+    with open(log) as f:
+        header = f.readline().strip().split(",")
+        rows = [r.strip().split(",") for r in f]
+    col = {name: i for i, name in enumerate(header)}
+    ages = [float(r[col["link_age_ms"]]) for r in rows if r[col["link_age_ms"]]]
+    check("the log has the link's columns in every row", len(ages) == len(rows) > 50
+          and int(float(rows[-1][col["link_bad_frames"]])) > 0 and rows[-1][col["battery_mv"]] == "12000",
+          f"{len(ages)} of {len(rows)} rows; last {rows[-1][-6:] if rows else None}")
     check("corrupted bytes are counted as bad frames", b["host_bad_frames"] > 0, json.dumps(b))
     check("with corrupted bytes the set_point still ends within 3 cm",
           math.hypot(e["x"] - 0.4, e["y"]) < 0.03, f"at ({e['x']:+.3f}, {e['y']:+.3f})")
