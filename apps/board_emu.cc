@@ -21,8 +21,12 @@
 #include <utility>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
+#include "apps/output_path.h"
 #include "config/scenario.h"
+#include "io/summary_json.h"
+#include "runtime/timing_stats.h"
 
 namespace diffctl {
 namespace {
@@ -175,13 +179,61 @@ void SleepUntil(std::int64_t t_ns) {
   clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);  // EINTR: the loop looks again
 }
 
+// The gaps between consecutive DUTY frames from the host, each timed when the
+// read() that returned its bytes did (CLOCK_MONOTONIC). The loop reads the pty
+// once a turn (a physics step), so an arrival is seen up to one step late,
+// and DUTYs read together are 0 apart. Fixed memory: the histogram is made
+// before the loop and only counts in it.
+class DutyGaps {
+ public:
+  explicit DutyGaps(double expect_period_s)
+      : expect_period_s_(expect_period_s),
+        over_ns_(static_cast<std::int64_t>(std::llround(2e9 * expect_period_s))) {}
+
+  // `n` DUTY frames in the bytes read at t_ns.
+  void Arrived(std::int64_t t_ns, std::uint64_t n) {
+    for (; n > 0; --n) {
+      if (last_ns_ >= 0) {
+        const std::int64_t gap = t_ns - last_ns_;
+        gaps_.Add(gap);
+        if (gap > over_ns_) ++over_2_periods_;
+      }
+      last_ns_ = t_ns;
+    }
+  }
+  // A new pty after an unplug: no gap across the time without a port.
+  void Forget() { last_ns_ = -1; }
+
+  nlohmann::ordered_json Json() const {
+    return {{"count", gaps_.count()},
+            {"min", gaps_.min_ns() * 1e-6},
+            {"mean", gaps_.mean_ns() * 1e-6},
+            {"p50", gaps_.Percentile(0.5) * 1e-6},
+            {"p99", gaps_.Percentile(0.99) * 1e-6},
+            {"p999", gaps_.Percentile(0.999) * 1e-6},
+            {"max", gaps_.max_ns() * 1e-6},
+            {"over_2_periods", over_2_periods_},
+            {"expect_period", expect_period_s_ * 1e3}};
+  }
+
+ private:
+  double expect_period_s_;
+  std::int64_t over_ns_;               // 2 × the expected period
+  std::int64_t last_ns_ = -1;          // the previous DUTY's arrival; < 0: none yet
+  std::int64_t over_2_periods_ = 0;
+  Histogram gaps_{0, 1'000, 100'000};  // 0 .. 100 ms at 1 µs (beyond: the overflow bin; max exact)
+};
+
 // Everything the host has written so far, into the board.
-void ReadHost(int fd, BoardEmulator* emu) {
+void ReadHost(int fd, BoardEmulator* emu, DutyGaps* gaps) {
   std::array<std::uint8_t, 4096> buf{};
   for (;;) {
     const ssize_t n = read(fd, buf.data(), buf.size());
     if (n > 0) {
+      const std::int64_t t_ns = NowNs();
+      const std::uint64_t duty_before = emu->counters().duty_received;
       emu->Receive({buf.data(), static_cast<std::size_t>(n)});
+      gaps->Arrived(t_ns, emu->counters().duty_received - duty_before);
       continue;
     }
     if (n < 0 && errno == EINTR) continue;
@@ -255,16 +307,18 @@ BoardEmulatorOptions EmulatorOptionsOf(const BoardEmuOptions& o) {
 
 // What the real-time loop measured.
 struct LoopResult {
+  explicit LoopResult(double expect_period_s) : duty_gaps(expect_period_s) {}
   double elapsed_s = 0.0;
   std::uint64_t bytes_lost = 0;  // the pty did not take them
+  DutyGaps duty_gaps;
 };
 
 // The board in real time until --duration or a signal: its physics steps
 // follow the monotonic clock, each turn of the loop advancing the emulator
 // by the whole steps due since the start, so a late wake-up is caught up,
 // not lost. *port is the plugged-in port, null while unplugged.
-LoopResult RunLoop(const BoardEmuOptions& o, double rate_hz, BoardEmulator* emu,
-                   std::unique_ptr<Port>* port) {
+void RunLoop(const BoardEmuOptions& o, double rate_hz, BoardEmulator* emu,
+             std::unique_ptr<Port>* port, LoopResult* result) {
   const double unplug_for_s = o.unplug_for_s >= 0.0 ? o.unplug_for_s : 1.0;
   const double step_s = 1.0 / rate_hz;
   const auto step_ns = static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
@@ -272,12 +326,12 @@ LoopResult RunLoop(const BoardEmuOptions& o, double rate_hz, BoardEmulator* emu,
   std::int64_t next = t0, steps_done = 0;
   bool unplug_done = false;
   double replug_at_s = 0.0;
-  LoopResult r;
+  LoopResult& r = *result;
   while (!g_stop.load()) {
     const std::int64_t now = NowNs();
     r.elapsed_s = static_cast<double>(now - t0) * 1e-9;
     if (o.duration_s > 0.0 && r.elapsed_s >= o.duration_s) break;
-    if (*port) ReadHost((*port)->pty.master(), emu);
+    if (*port) ReadHost((*port)->pty.master(), emu, &r.duty_gaps);
     if (!unplug_done && o.unplug_at_s >= 0.0 && r.elapsed_s >= o.unplug_at_s) {
       // The cable out: the host's port goes away, the board loses power, the
       // robot rolls on with its motors unpowered.
@@ -290,6 +344,7 @@ LoopResult RunLoop(const BoardEmuOptions& o, double rate_hz, BoardEmulator* emu,
     if (!*port && r.elapsed_s >= replug_at_s) {
       *port = PlugIn(o.link_path);  // a new pty: its path may differ
       emu->PowerOn();               // as after power-up: silent until a HELLO
+      r.duty_gaps.Forget();
     }
     const std::int64_t due = (now - t0) / step_ns;
     if (due > steps_done) {
@@ -301,7 +356,27 @@ LoopResult RunLoop(const BoardEmuOptions& o, double rate_hz, BoardEmulator* emu,
     if (next <= now) next = now + step_ns;  // far behind: on from now
     SleepUntil(next);
   }
-  return r;
+}
+
+// --json: the counters of the summary line, and the DUTY gaps [ms].
+void WriteJson(const std::string& path, const LoopResult& r, const BoardEmulator& emu) {
+  const BoardCounters& c = emu.counters();
+  const Pose2& p = emu.pose();
+  nlohmann::ordered_json j;
+  j["elapsed_s"] = r.elapsed_s;
+  j["frames_received"] = c.frames_received;
+  j["duty_received"] = c.duty_received;
+  j["stop_received"] = c.stop_received;
+  j["rx_errors"] = c.rx_errors;
+  j["states_sent"] = c.states_sent;
+  j["watchdog_trips"] = c.watchdog_trips;
+  j["resets"] = c.resets;
+  j["bytes_lost"] = r.bytes_lost;
+  j["bytes_dropped"] = c.bytes_dropped;
+  j["bytes_corrupted"] = c.bytes_corrupted;
+  j["final_pose"] = {p.x, p.y, p.h};
+  j["duty_gap_ms"] = r.duty_gaps.Json();
+  WriteSummaryFile(path, j);
 }
 
 }  // namespace
@@ -311,6 +386,9 @@ int RunBoardEmu(const BoardEmuOptions& o) {
   const Scenario scenario = LoadRobot(o);
   for (const std::string& w : scenario.warnings) fmt::print(stderr, "diffctl: note: {}\n", w);
   BoardEmulator emu(scenario, EmulatorOptionsOf(o));
+  if (!o.json_path.empty()) MakeParentFolders(o.json_path, "summary");  // before the run
+  const double expect_period_s =
+      o.expect_period_s > 0.0 ? o.expect_period_s : scenario.params.controller.period_s;
   const StopOnSignals signals;  // before the link exists: a signal never leaves it behind
   std::unique_ptr<Port> port = PlugIn(o.link_path);
   if (!o.quiet) {
@@ -318,8 +396,10 @@ int RunBoardEmu(const BoardEmuOptions& o) {
                o.link_path.empty() ? "" : fmt::format(", linked as {}", o.link_path),
                o.duration_s > 0.0 ? fmt::format(" for {} s", o.duration_s) : "");
   }
-  const LoopResult r = RunLoop(o, scenario.params.runtime.physics_rate_hz, &emu, &port);
+  LoopResult r(expect_period_s);
+  RunLoop(o, scenario.params.runtime.physics_rate_hz, &emu, &port, &r);
   port.reset();  // the link removed before the summary
+  if (!o.json_path.empty()) WriteJson(o.json_path, r, emu);
 
   if (!o.quiet) {
     const BoardCounters& c = emu.counters();

@@ -3,7 +3,8 @@
 // robot and speaks the board's serial protocol (io/board_protocol.h) on a pty
 // whose path it prints first, so that a host opens it as it would the serial
 // port of a real board. Faults: lost and corrupted bytes, a frozen encoder, a
-// board reset, and the cable pulled out and plugged back in.
+// board reset, and the cable pulled out and plugged back in. It also times the
+// host: the gaps between the DUTY frames as they arrive (--json).
 #pragma once
 
 #include <cstdint>
@@ -29,6 +30,8 @@ struct BoardEmuOptions {
   double unplug_at_s = -1.0;           // < 0: never unplugged
   double unplug_for_s = -1.0;          // < 0: not given (1 s with --unplug-at)
   std::int64_t clock_start_us = 0;     // 0…2³²−1
+  std::string json_path;               // the JSON summary at the end; empty: none
+  double expect_period_s = 0.0;        // the host's DUTY period; 0: the config's controller.period
   bool quiet = false;
 };
 

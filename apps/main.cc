@@ -319,6 +319,14 @@ CLI::App* AddBoardEmu(CLI::App& app, diffctl::BoardEmuOptions* o) {
                   "The board clock at the start [µs], 0 to 4294967295 (e.g. 4294901760 to see "
                   "t_us wrap after 65 ms)")
       ->check(CLI::Range(std::int64_t{0}, std::int64_t{0xFFFFFFFF}));
+  emu->add_option("--json", o->json_path,
+                  "At the end, write a JSON summary: the counters, the final true pose and the "
+                  "gaps between the host's DUTY frames as they arrived (duty_gap_ms)")
+      ->type_name("FILE");
+  emu->add_option("--expect-period", o->expect_period_s,
+                  "The host's DUTY period [s]: --json counts the gaps longer than twice it "
+                  "(default: the config's controller.period)")
+      ->check(CLI::Range(1e-4, 10.0));
   emu->add_flag("-q,--quiet", o->quiet, "No status lines nor summary (the path is still printed)");
   return emu;
 }

@@ -20,6 +20,7 @@ some of them):
     bench_telemetry.json             tools/telemetry_bench.py --json
     bench_path_flood_N.json          tools/path_flood.py --points N --json
     bench_trajectory_flood_N.json    tools/path_flood.py --command set_trajectory --points N --json
+    bench_board.json                 tools/board_bench.py --json
     bench_tune.txt                   diffctl tune --scenario output (text)
 
 and writes ROOT/bench/results.json (or --out) with `machine`, `compiler`,
@@ -351,6 +352,40 @@ def collect_path_flood(path, figs):
     figs.used(path, os.path.dirname(path))
 
 
+def collect_board(path, figs):
+    d = load_json(path)
+    if not isinstance(d, dict) or not all(isinstance(d.get(k), dict)
+                                          for k in ("duty_gap_ms", "command_latency_us", "tracking")):
+        raise InputError(f"{path}: not tools/board_bench.py --json output "
+                         "(no duty_gap_ms, command_latency_us, tracking)")
+    g = "board"
+    # tools/board_bench.py's targets on R0 (10 ms control): no DUTY gap over 2 periods,
+    # commands p99 <= one period + 1 ms, RMS e_y through the board <= 2x the simulator's.
+    gaps = d["duty_gap_ms"]
+    for stat in ("p50", "p99", "p999", "max"):
+        figs.add(f"board.duty_gap_ms.{stat}", gaps.get(stat), "ms", "lower", g)
+    figs.add("board.duty_gap_ms.over_2_periods", gaps.get("over_2_periods"), "", "lower", g, 0)
+    lat = d["command_latency_us"]
+    for stat in ("min", "mean", "p99", "p999", "max"):
+        figs.add(f"board.command_latency_us.{stat}", lat.get(stat), "us", "lower", g,
+                 11000.0 if stat == "p99" else None)
+    if "count" in lat:
+        figs.add("board.command_latency_us.count", lat["count"], "", "higher", g)
+    link = d.get("board") if isinstance(d.get("board"), dict) else {}
+    # bad_frames: the board's frames that diffctl's decoder refused (the summary's host_bad_frames).
+    for key, name in (("host_bad_frames", "bad_frames"), ("board_rx_errors", "board_rx_errors"),
+                      ("duty_dropped", "duty_dropped"), ("duty_not_applied", "duty_not_applied")):
+        if key in link:
+            figs.add(f"board.link.{name}", link[key], "", "lower", g)
+    tr = d["tracking"]
+    for key in ("board_rms_ey_m", "board_max_ey_m", "sim_rms_ey_m", "sim_max_ey_m", "drift_m"):
+        if key in tr:
+            figs.add(f"board.tracking.{key}", tr[key], "m", "lower", g)
+    if tr.get("ratio") is not None:
+        figs.add("board.tracking.ratio", tr["ratio"], "x", "lower", g, 2.0)
+    figs.used(path, os.path.dirname(path))
+
+
 NUM = r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|nan|inf|-inf)"
 
 
@@ -434,7 +469,8 @@ def collect(out_dir):
                       ("bench_telemetry.json", collect_telemetry),
                       ("bench_path_flood_216.json", collect_path_flood),
                       ("bench_path_flood_20000.json", collect_path_flood),
-                      ("bench_trajectory_flood_1000.json", collect_path_flood)):
+                      ("bench_trajectory_flood_1000.json", collect_path_flood),
+                      ("bench_board.json", collect_board)):
         path = os.path.join(out_dir, fname)
         if os.path.exists(path):
             fn(path, figs)

@@ -48,6 +48,18 @@ EOF
 cat > "$tmp/out/bench_ekf_figure_eight.json" <<'EOF'
 {"runs": 20, "ekf_rmse_xy_m": {"mean": 0.0023, "min": 0.0015, "max": 0.0051}}
 EOF
+cat > "$tmp/out/bench_board.json" <<'EOF'
+{"duty_gap_ms": {"count": 2999, "min": 8.9, "mean": 10.0, "p50": 10.01, "p99": 11.02, "p999": 11.5, "max": 12.3,
+                 "over_2_periods": 0, "expect_period": 10.0},
+ "command_latency_us": {"min": 900.0, "mean": 5100.0, "p99": 10400.0, "p999": 10900.0, "max": 12500.0, "count": 540},
+ "board": {"host_bad_frames": 0, "board_rx_errors": 0, "duty_sent": 3000, "duty_dropped": 0,
+           "duty_not_applied": 1, "duty_received": 3000, "watchdog_trips": 0},
+ "commands": {"sent": 540, "ok": 540, "refused": 0},
+ "tracking": {"board_rms_ey_m": 3e-05, "board_max_ey_m": 0.0002, "sim_rms_ey_m": 1e-05,
+              "sim_max_ey_m": 5e-05, "ratio": 3.0, "final_truth": [0, 0, 0.78],
+              "final_estimate": [0.001, 0, 0.78], "drift_m": 0.001},
+ "seconds": 30}
+EOF
 cat > "$tmp/out/bench_figures_x.json" <<'EOF'
 {"figures": {"x.chapter.latency_ms": {"value": 12.5, "unit": "ms", "better": "lower", "target": 10, "group": "chapter"}}}
 EOF
@@ -68,6 +80,10 @@ check "summary figure with target" "[ \"\$(value scenario.figure_eight_600s.real
 check "summary cycles" "[ \"\$(value scenario.figure_eight_600s.cycles)\" = 11539 ]"
 check "seeds summary: mean, min, max" "[ \"\$(value ekf.ekf_figure_eight.ekf_rmse_xy_m.mean)\" = 0.0023 ] && [ \"\$(value ekf.ekf_figure_eight.ekf_rmse_xy_m.max)\" = 0.0051 ]"
 check "bench_figures_*.json merged as-is" "[ \"\$(value x.chapter.latency_ms)\" = 12.5 ] && [ \"\$(value x.chapter.latency_ms group)\" = chapter ]"
+check "board: DUTY gaps, target 0 over 2 periods" "[ \"\$(value board.duty_gap_ms.p99)\" = 11.02 ] && [ \"\$(value board.duty_gap_ms.over_2_periods target)\" = 0 ] && grep -E '^board +board\\.duty_gap_ms\\.over_2_periods +0 +<= 0 +yes\$' '$tmp/table' > /dev/null"
+check "board: command latency p99 against 11 ms" "[ \"\$(value board.command_latency_us.p99)\" = 10400.0 ] && [ \"\$(value board.command_latency_us.p99 target)\" = 11000.0 ] && [ \"\$(value board.command_latency_us.count)\" = 540 ]"
+check "board: link counters" "[ \"\$(value board.link.duty_not_applied)\" = 1 ] && [ \"\$(value board.link.bad_frames better)\" = lower ]"
+check "board: tracking ratio, a missed target" "[ \"\$(value board.tracking.board_rms_ey_m)\" = 3e-05 ] && grep -E '^board +board\\.tracking\\.ratio +3 +x +<= 2 +NO\$' '$tmp/table' > /dev/null"
 check "missing inputs are skipped" "[ -z \"\$(value rt.latency_us.p99)\" ] && ! grep -q 'rt\\.' '$tmp/table'"
 check "results have machine, compiler, commit, date" "python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); assert {\"machine\", \"compiler\", \"commit\", \"date\"} <= set(d); assert \"dirty\" in d[\"commit\"]; assert d[\"machine\"][\"cores\"] >= 1' '$tmp/results.json'"
 check "no host name in results" "! grep -qi 'host' '$tmp/results.json' && ! grep -q 'secret-host' '$tmp/results.json'"
