@@ -1,5 +1,6 @@
 #include "apps/run.h"
 
+#include <algorithm>
 #include <cctype>
 #include <csignal>
 #include <filesystem>
@@ -163,6 +164,11 @@ int RunRealtime(const RunOptions& options) {
     BoardDriveOptions bo;
     bo.board = scenario.params.board;
     bo.control_period_s = scenario.params.controller.period_s;
+    // The link thread writes each DUTY the control task leaves it: just below
+    // the control task, above the supervisor (docs/board.md).
+    if (scenario.params.runtime.policy == SchedulingPolicy::kFifo) {
+      bo.link_priority = std::max(1, scenario.params.runtime.priorities[0] - 5);
+    }
     board = std::make_unique<BoardDrive>(bo);
     if (!scenario.events.empty()) {
       fmt::print(stderr, "diffctl: note: the scenario's events act on the simulated robot only: "

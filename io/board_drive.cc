@@ -1,6 +1,10 @@
 #include "io/board_drive.h"
 
+#include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <time.h>
+#include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,9 +15,10 @@ namespace diffctl {
 namespace {
 
 constexpr std::int64_t kNs = 1'000'000'000;
-constexpr std::int64_t kReopenEveryNs = kNs;         // an unplugged board is tried every second
-constexpr std::int64_t kHelloRetryNs = 250'000'000;  // no INFO / no STATE: HELLO again
-constexpr int kPollMs = 5;                           // the link thread's longest wait
+constexpr std::int64_t kReopenEveryNs = kNs;          // an unplugged board is tried every second
+constexpr std::int64_t kHelloRetryNs = 250'000'000;   // no INFO / no STATE: HELLO again
+constexpr int kPollMs = 5;                            // the link thread's longest wait
+constexpr std::int64_t kLinkStalledNs = 250'000'000;  // a link thread silent this long: lost
 
 std::int64_t NowNs() {
   timespec ts{};
@@ -75,6 +80,12 @@ void BoardDrive::Activate(std::int64_t t0_ns) {
   health_.opens = 1;
   StartHandshake(NowNs());
   link_ = std::thread([this] { LinkLoop(); });
+  if (options_.link_priority > 0) {
+    // Below the control task, above the tasks that may wait (docs/realtime.md).
+    sched_param sp{};
+    sp.sched_priority = options_.link_priority;
+    pthread_setschedparam(link_.native_handle(), SCHED_FIFO, &sp);  // unprivileged: unchanged
+  }
   const std::int64_t deadline =
       NowNs() + static_cast<std::int64_t>(options_.handshake_timeout_s * 1e9);
   while (!configured_.load(std::memory_order_acquire) && NowNs() < deadline) {
@@ -120,18 +131,56 @@ void BoardDrive::Write(const WheelPair<double>& duty_pct) {
   d.seq = ++seq_;
   d.left = board::DutyUnits(duty_pct.left);
   d.right = board::DutyUnits(duty_pct.right);
-  const board::Wire w = board::Encode(d);
+  PendingDuty& p = duties_.back();
+  p.wire = board::Encode(d);
+  p.written_ns = NowNs();  // the vDSO clock: no system call
+  duties_.Publish();
   duty_sent_.store(duty_sent_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
-  if (port_.Write(w.view()) != static_cast<ssize_t>(w.size)) {
-    duty_dropped_.store(duty_dropped_.load(std::memory_order_relaxed) + 1,
-                        std::memory_order_relaxed);
+}
+
+void BoardDrive::WritePendingDuty(std::int64_t now_ns) {
+  if (!duties_.Update()) return;
+  const PendingDuty& p = duties_.front();
+  // DUTYs replaced by a newer one before they were written (the board
+  // applies the newest): counted as dropped.
+  const std::int64_t period_ns = static_cast<std::int64_t>(options_.control_period_s * 1e9);
+  if (last_duty_ns_ > 0 && period_ns > 0) {
+    const std::int64_t skipped = (p.written_ns - last_duty_ns_ - period_ns / 2) / period_ns;
+    if (skipped > 0) duty_dropped_.fetch_add(skipped, std::memory_order_relaxed);
   }
+  last_duty_ns_ = p.written_ns;
+  if (port_.Write(p.wire.view()) != static_cast<ssize_t>(p.wire.size)) {
+    duty_dropped_.fetch_add(1, std::memory_order_relaxed);  // a full device buffer
+  }
+  write_delay_.Add(now_ns - p.written_ns);
+}
+
+std::int64_t BoardDrive::NextWaitNs(std::int64_t now_ns) const {
+  constexpr std::int64_t kLongest = kPollMs * 1'000'000LL;
+  constexpr std::int64_t kEarly = 150'000;  // wake this long before a DUTY is due
+  constexpr std::int64_t kStep = 100'000;   // then look this often
+  const std::int64_t period_ns = static_cast<std::int64_t>(options_.control_period_s * 1e9);
+  if (last_duty_ns_ == 0) return kStep;  // the first DUTY comes when the control task starts
+  const std::int64_t due = last_duty_ns_ + period_ns;
+  const std::int64_t wait = due - kEarly - now_ns;
+  if (wait > 0) return std::min(wait, kLongest);
+  // Due or overdue: look every step for one control period more (a stopped
+  // control task is then looked for only every kLongest).
+  return now_ns - due < period_ns ? kStep : kLongest;
 }
 
 bool BoardDrive::Lost(double now_s) {
   if (sample_.states == 0) return true;
   const double age_s = now_s - static_cast<double>(sample_.arrival_ns - t0_ns_) * 1e-9;
-  return age_s > loss_time_s_;
+  if (age_s <= loss_time_s_) return false;
+  // Old, but has the link thread been awake since without a STATE? After a
+  // stall of the whole machine the control task may wake before the link
+  // thread has read the STATEs waiting in the port: not a silent board.
+  // A link thread that has not looped for kLinkStalledNs counts as lost too.
+  const std::int64_t loop_ns = link_loop_ns_.load(std::memory_order_acquire);
+  const std::int64_t loss_ns = static_cast<std::int64_t>(loss_time_s_ * 1e9);
+  const std::int64_t now_ns = t0_ns_ + static_cast<std::int64_t>(now_s * 1e9);
+  return loop_ns - sample_.arrival_ns > loss_ns || now_ns - loop_ns > kLinkStalledNs;
 }
 
 void BoardDrive::PublishHealth() {
@@ -143,12 +192,13 @@ bool BoardDrive::ReadLink(double now_s, LinkHealth* out) {
   const BoardHealth& h = health_ctl_.Read();
   const char* name = BoardLinkStateName(h.state);
   out->state.fill('\0');
-  for (std::size_t i = 0; name[i] != '\0' && i + 1 < out->state.size(); ++i) out->state[i] = name[i];
+  for (std::size_t i = 0; name[i] != '\0' && i + 1 < out->state.size(); ++i)
+    out->state[i] = name[i];
   std::copy_n(h.firmware.begin(), out->firmware.size(), out->firmware.begin());
   out->protocol_version = h.protocol_version;
   out->lost = Lost(now_s);
-  out->state_age_s = sample_.states > 0 ? now_s - static_cast<double>(sample_.arrival_ns - t0_ns_) * 1e-9
-                                        : NAN;
+  out->state_age_s =
+      sample_.states > 0 ? now_s - static_cast<double>(sample_.arrival_ns - t0_ns_) * 1e-9 : NAN;
   out->states = h.states;
   out->opens = h.opens;
   out->reinits = h.reinits;
@@ -191,6 +241,7 @@ void BoardDrive::LinkLoop() {
   while (!stop_.load(std::memory_order_acquire)) {
     const std::int64_t now = NowNs();
     if (!port_.attached()) {
+      link_loop_ns_.store(now, std::memory_order_release);  // awake, and no board
       if (now >= next_open_ns_) {
         std::string error;
         if (port_.Open(options_.board.port, options_.board.baud, &error)) {
@@ -216,7 +267,16 @@ void BoardDrive::LinkLoop() {
       if (keep == BoardLinkState::kSilent) health_.state = keep;
       PublishHealth();
     }
-    if (!port_.WaitReadable(kPollMs)) continue;
+    WritePendingDuty(now);
+    const std::int64_t wait_ns = NextWaitNs(NowNs());
+    const timespec timeout{static_cast<time_t>(wait_ns / kNs), static_cast<long>(wait_ns % kNs)};
+    pollfd fd{port_.fd(), POLLIN, 0};
+    const int ready = ::ppoll(&fd, 1, &timeout, nullptr);
+    WritePendingDuty(NowNs());
+    if (ready <= 0) {
+      link_loop_ns_.store(NowNs(), std::memory_order_release);  // awake, and nothing came
+      continue;
+    }
     const ssize_t n = port_.Read(buffer);
     const std::int64_t arrival = NowNs();
     if (n < 0) {  // unplugged
@@ -229,6 +289,7 @@ void BoardDrive::LinkLoop() {
     for (ssize_t i = 0; i < n; ++i) {
       if (decoder_.Push(buffer[static_cast<std::size_t>(i)], &frame)) OnFrame(frame, arrival);
     }
+    link_loop_ns_.store(arrival, std::memory_order_release);  // after the STATEs it read
     if (static_cast<std::int64_t>(decoder_.errors()) != health_.host_bad_frames) {
       health_.host_bad_frames = static_cast<std::int64_t>(decoder_.errors());
       PublishHealth();

@@ -11,9 +11,14 @@
 //
 // The control task's calls are cheap and never block, lock or allocate:
 // Read() takes the newest published STATE; Write() encodes a DUTY with the
-// next sequence number and writes its 10 bytes with one non-blocking
-// write(2) (a full device buffer drops the frame and counts it); Lost() says
-// when no STATE has arrived for 3 stream periods plus one control period.
+// next sequence number into a triple buffer, and the link thread writes its
+// 10 bytes. No system call is made on the control task: a write(2) on a tty
+// costs 10–20 µs and waking another thread 5–10 µs on a virtual machine, a
+// bare system call ~1 µs. The link thread instead wakes just before each
+// DUTY is due (the previous one's time plus the control period) and looks
+// every 100 µs until it is there; the delay from Write to the write(2) is
+// measured (write_delay()). Lost() says when no STATE has arrived for 3
+// stream periods plus one control period.
 #pragma once
 
 #include <atomic>
@@ -26,6 +31,7 @@
 #include "io/serial_port.h"
 #include "runtime/clock_offset.h"
 #include "runtime/drive.h"
+#include "runtime/timing_stats.h"
 #include "runtime/triple_buffer.h"
 
 namespace diffctl {
@@ -72,6 +78,7 @@ struct BoardDriveOptions {
   BoardParams board;                 // port, baud, watchdog, stream period, flags
   double control_period_s = 0.01;    // for the loss time
   double handshake_timeout_s = 2.0;  // Activate's wait for the board's INFO
+  int link_priority = 0;             // SCHED_FIFO priority of the link thread (0: unchanged)
 };
 
 class BoardDrive final : public Drive {
@@ -95,11 +102,16 @@ class BoardDrive final : public Drive {
   /// DUTY frames written, and those the device's buffer refused (control task's counters).
   std::int64_t duty_sent() const { return duty_sent_.load(std::memory_order_relaxed); }
   std::int64_t duty_dropped() const { return duty_dropped_.load(std::memory_order_relaxed); }
+  /// From each DUTY's Write (control task) to its write(2) (link thread);
+  /// read after Deactivate.
+  const Histogram& write_delay() const { return write_delay_; }
   /// The loss time [s]: 3 stream periods + 1 control period.
   double loss_time_s() const { return loss_time_s_; }
 
  private:
   void LinkLoop();
+  void WritePendingDuty(std::int64_t now_ns);
+  std::int64_t NextWaitNs(std::int64_t now_ns) const;
   void PublishHealth();  // to Health() and ReadLink()
   void Send(const board::Wire& w) const;
   void StartHandshake(std::int64_t now_ns);
@@ -113,6 +125,7 @@ class BoardDrive final : public Drive {
   std::thread link_;
   std::atomic<bool> stop_{false};
   std::atomic<bool> configured_{false};
+  std::atomic<std::int64_t> link_loop_ns_{0};  // the link thread's last look at the port
   std::int64_t t0_ns_ = 0;
 
   // Control task.
@@ -136,9 +149,16 @@ class BoardDrive final : public Drive {
   std::int64_t next_open_ns_ = 0;
   std::int64_t last_latch_ns_ = 0;
 
-  TripleBuffer<BoardSample> samples_;     // link → control
-  TripleBuffer<BoardHealth> health_out_;  // link → Health()
-  TripleBuffer<BoardHealth> health_ctl_;  // link → ReadLink (the control task)
+  TripleBuffer<BoardSample> samples_;  // link → control
+  struct PendingDuty {
+    board::Wire wire;
+    std::int64_t written_ns = 0;  // when the control task wrote it
+  };
+  TripleBuffer<PendingDuty> duties_;        // control → link: the newest DUTY to write
+  std::int64_t last_duty_ns_ = 0;           // link: the last DUTY's Write time
+  Histogram write_delay_{0, 10'000, 1000};  // Write → write(2), 0..10 ms at 10 µs
+  TripleBuffer<BoardHealth> health_out_;    // link → Health()
+  TripleBuffer<BoardHealth> health_ctl_;    // link → ReadLink (the control task)
   BoardHealth health_read_;
 };
 

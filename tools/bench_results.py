@@ -154,7 +154,11 @@ def collect_gbench(path, figs):
                 figs.add(f"{prefix}.{key}", v, unit, "higher", "gbench")
         counters = [k for k in entries[0] if k not in GBENCH_STANDARD_KEYS and is_number(entries[0][k])]
         for key in counters:  # user counters (state.counters[...]), as the console prints them
-            figs.add(f"{prefix}.{key}", avg(key), "", "higher", "gbench")
+            if key.endswith("_us"):  # times: lower is better; the board link's target (docs/bench.md)
+                target = 2.0 if run.startswith("BM_BoardDriveReadWrite") and key == "median_us" else None
+                figs.add(f"{prefix}.{key}", avg(key), "us", "lower", "gbench", target)
+            else:
+                figs.add(f"{prefix}.{key}", avg(key), "", "higher", "gbench")
     figs.used(path, os.path.dirname(path))
 
 
