@@ -60,7 +60,7 @@ Wire Finish(std::uint8_t type, const std::uint8_t* body, std::size_t body_size) 
   std::array<std::uint8_t, kMaxFrameBytes> frame{};
   const std::size_t n = std::min(body_size, kMaxFrameBytes - 3);
   frame[0] = type;
-  std::memcpy(frame.data() + 1, body, n);
+  if (n > 0) std::memcpy(frame.data() + 1, body, n);  // an empty body may have no pointer
   const std::uint16_t crc = Crc16({frame.data(), n + 1});
   frame[n + 1] = static_cast<std::uint8_t>(crc & 0xFF);
   frame[n + 2] = static_cast<std::uint8_t>(crc >> 8);
