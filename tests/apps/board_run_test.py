@@ -11,7 +11,8 @@ Checks, each in its own short run:
   2. SIGTERM sends STOP;
   3. 0.2 % corrupted bytes are counted on the host and the motion goes on;
   4. a board reset is recovered (re-initialised, the robot reaches its goal);
-  5. an unplugged board is reopened, and a new command after it is carried out.
+  5. unplugging halts the robot; the board is reopened, the robot stays halted
+     until a new command, and carries that out.
 """
 import json
 import math
@@ -158,9 +159,24 @@ with tempfile.TemporaryDirectory() as tmp:
     emu, link = start_emu(tmp, "--unplug-at", "1.5", "--unplug-for", "1.5")
     s = scenario(tmp, "u.yaml", ["{t: 0.2, cmd: set_velocity, v: 0.05, angle: 0}",
                                  "{t: 5.0, cmd: set_point, x: 0.3, y: 0.1}"])
-    sm, _ = run(tmp, link, s, 9.0)
+    ulog = os.path.join(tmp, "u.csv")
+    sm, _ = run(tmp, link, s, 9.0, "--log", ulog)
     e = stop_emu(emu)
     b = sm["board"]
+    with open(ulog) as f:
+        header = f.readline().strip().split(",")
+        rows = [r.strip().split(",") for r in f]
+    col = {name: i for i, name in enumerate(header)}
+    # The cycles before the new command at t = 5 s in which the link was lost.
+    lost = [float(r[col["t"]]) for r in rows if r[col["link_lost"]] == "1" and float(r[col["t"]]) < 4.9]
+    # From the first of them to the new command: halted all along, and the
+    # link back (not lost) for a while before the command.
+    between = [r[col["mode"]] for r in rows if lost and lost[0] <= float(r[col["t"]]) < 4.9]
+    back = [r for r in rows if lost and lost[-1] < float(r[col["t"]]) < 4.9]
+    check("unplugging halts the robot, and it stays halted after the board is back until the next command",
+          len(lost) > 0 and len(between) > 20 and all(m == "halted" for m in between) and len(back) > 5,
+          f"lost from {lost[:1]} to {lost[-1:]}, {len(back)} cycles back before t = 4.9, "
+          f"modes {sorted(set(between))}")
     check("the unplugged board is reopened", b["opens"] >= 2 and b["state"] == "streaming", json.dumps(b))
     # While the board is unpowered the robot rolls on unseen (odometry only),
     # so the goal is reached in the estimate, not in the true pose.
