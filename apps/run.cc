@@ -185,14 +185,14 @@ int RunRealtime(const RunOptions& options) {
     if (o.quiet) return;
     const std::string halted =
         s.mode == MotionMode::kHalted ? fmt::format("  ({})", HaltReasonName(s.halt_reason)) : "";
-    if (board) {
-      const BoardHealth& h = board->Health();
+    if (s.has_link) {  // the board's link as the control task saw it, as on the page
+      const LinkHealth& l = s.link;
       fmt::print(stderr,
                  "t {:7.1f} s  {:<8} estimate ({:+.3f}, {:+.3f}, {:+.3f})  board {} {} mV, "
                  "{} bad frames, {} DUTY lost  overruns {}{}\n",
                  s.t_s, MotionModeName(s.mode), s.estimate.x, s.estimate.y, s.estimate.h,
-                 BoardLinkStateName(h.state), h.battery_mv, h.host_bad_frames + h.board_rx_errors,
-                 h.duty_lost, s.overruns, halted);
+                 l.state.data(), l.battery_mv, l.bad_frames_host + l.bad_frames_board,
+                 l.duty_dropped + l.duty_not_applied, s.overruns, halted);
       return;
     }
     fmt::print(stderr,
@@ -245,8 +245,10 @@ int RunRealtime(const RunOptions& options) {
                h.count(), h.min_ns() * 1e-6, h.mean_ns() * 1e-6, h.Percentile(0.99) * 1e-6,
                h.max_ns() * 1e-6);
   }
+  // The board's health at the end, for the summary line and the JSON.
+  const BoardHealth* end_health = board ? &board->Health() : nullptr;
   if (board) {
-    const BoardHealth& h = board->Health();
+    const BoardHealth& h = *end_health;
     fmt::print("motor board {} ({}, firmware '{}', protocol {}): {} STATEs, {} opens, {} re-inits, "
                "{} bad frames here, {} at the board, {} DUTY sent ({} dropped here, {} not applied), "
                "status bits seen 0x{:02x}, battery {} mV\n",
@@ -300,7 +302,7 @@ int RunRealtime(const RunOptions& options) {
     j["final_estimate"] = {sum.final_estimate.x, sum.final_estimate.y, sum.final_estimate.h};
     j["final_truth"] = {sum.final_truth.x, sum.final_truth.y, sum.final_truth.h};
     if (board) {
-      const BoardHealth& h = board->Health();
+      const BoardHealth& h = *end_health;
       j["board"] = {{"port", board_port},
                     {"state", BoardLinkStateName(h.state)},
                     {"firmware", h.firmware.data()},

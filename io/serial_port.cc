@@ -4,7 +4,6 @@
 #include <cstring>
 
 #include <fcntl.h>
-#include <poll.h>
 #include <sys/ioctl.h>
 #include <termios.h>
 #include <unistd.h>
@@ -104,12 +103,6 @@ ssize_t SerialPort::Write(std::span<const std::uint8_t> bytes) const {
   const ssize_t n = ::write(fd_, bytes.data(), bytes.size());
   if (n >= 0) return n;
   return errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR ? 0 : -1;
-}
-
-bool SerialPort::WaitReadable(int timeout_ms) const {
-  if (fd_ < 0 || !attached_) return false;
-  pollfd p{fd_, POLLIN, 0};
-  return ::poll(&p, 1, timeout_ms) > 0;
 }
 
 }  // namespace diffctl

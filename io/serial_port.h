@@ -45,9 +45,6 @@ class SerialPort {
   /// Non-blocking write from any thread: the bytes written (short when the
   /// device's buffer is full), −1 on an error.
   ssize_t Write(std::span<const std::uint8_t> bytes) const;
-  /// Waits up to `timeout_ms` for input or a hang-up; true when Read has
-  /// something to say.
-  bool WaitReadable(int timeout_ms) const;
 
  private:
   int fd_ = -1;

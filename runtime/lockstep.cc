@@ -115,10 +115,12 @@ class CommandFeed {
  public:
   explicit CommandFeed(const Scenario& scenario)
       : scenario_(scenario),
-        plans_(scenario.params,
-               HasCommand(scenario, CommandType::kFollowPath) ? SlotsOf(scenario) : 1),
-        trajectories_(scenario.params,
-                      HasCommand(scenario, CommandType::kSetTrajectory) ? SlotsOf(scenario) : 1) {
+        plans_(scenario.params, HasCommand(scenario, CommandType::kFollowPath)
+                                    ? scenario.params.planner.path_slots
+                                    : 1),
+        trajectories_(scenario.params, HasCommand(scenario, CommandType::kSetTrajectory)
+                                           ? scenario.params.planner.path_slots
+                                           : 1) {
     commands_.reserve(scenario.commands.size());
     for (const TimedCommand& c : scenario.commands) commands_.push_back(c.command);
   }
@@ -145,8 +147,6 @@ class CommandFeed {
   }
 
  private:
-  static int SlotsOf(const Scenario& scenario) { return scenario.params.planner.path_slots; }
-
   const Scenario& scenario_;
   PathPlanPool plans_;
   TrajectoryPool trajectories_;

@@ -1,0 +1,1 @@
+#include "tests/core/alloc_guard.cc"  // the counting operator new for this binary
