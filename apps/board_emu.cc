@@ -181,7 +181,7 @@ void SleepUntil(std::int64_t t_ns) {
 
 // The gaps between consecutive DUTY frames from the host, each timed when the
 // read() that returned its bytes did (CLOCK_MONOTONIC). The loop reads the pty
-// once a turn (a physics step), so an arrival is seen up to one step late,
+// once a turn (a physics step, --rate), so an arrival is seen up to one step late,
 // and DUTYs read together are 0 apart. Fixed memory: the histogram is made
 // before the loop and only counts in it.
 class DutyGaps {
@@ -284,11 +284,14 @@ void CheckCombinations(const BoardEmuOptions& o) {
 }
 
 Scenario LoadRobot(const BoardEmuOptions& o) {
-  if (!o.script_path.empty()) return LoadScenarioFile(o.script_path, o.overrides);
+  // --rate first: a --set runtime.physics_rate after it wins.
+  std::vector<std::string> overrides{fmt::format("runtime.physics_rate={}", o.rate_hz)};
+  overrides.insert(overrides.end(), o.overrides.begin(), o.overrides.end());
+  if (!o.script_path.empty()) return LoadScenarioFile(o.script_path, overrides);
   // The robot alone: a scenario text with only its config.
   std::string text;
   if (!o.config_path.empty()) text = "config: " + o.config_path + "\n";
-  return LoadScenarioText(text, "diffctl board-emu", ".", o.overrides);
+  return LoadScenarioText(text, "diffctl board-emu", ".", overrides);
 }
 
 BoardEmulatorOptions EmulatorOptionsOf(const BoardEmuOptions& o) {

@@ -32,6 +32,7 @@ struct BoardEmuOptions {
   std::int64_t clock_start_us = 0;     // 0…2³²−1
   std::string json_path;               // the JSON summary at the end; empty: none
   double expect_period_s = 0.0;        // the host's DUTY period; 0: the config's controller.period
+  double rate_hz = 5000.0;             // the board's loop: runtime.physics_rate of the emulated robot
   bool quiet = false;
 };
 

@@ -327,6 +327,11 @@ CLI::App* AddBoardEmu(CLI::App& app, diffctl::BoardEmuOptions* o) {
                   "The host's DUTY period [s]: --json counts the gaps longer than twice it "
                   "(default: the config's controller.period)")
       ->check(CLI::Range(1e-4, 10.0));
+  emu->add_option("--rate", o->rate_hz,
+                  "The board's loop rate [Hz]: it reads the link, steps the plant and latches the "
+                  "counts this often, so a DUTY acts within one turn of its arrival (default 5000; "
+                  "it is runtime.physics_rate of the emulated robot)")
+      ->check(CLI::Range(100.0, 20000.0));
   emu->add_flag("-q,--quiet", o->quiet, "No status lines nor summary (the path is still printed)");
   return emu;
 }

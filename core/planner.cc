@@ -486,9 +486,9 @@ void Planner::NextSegment(double t_s) {
     if (segment_.kind == SegmentKind::kPath) {
       path_hint_ = profile_hint_ = 0;
       path_braking_ = false;
-      path_ring_[0] = {0.0, 0.0, plan_->spline().Evaluate(0.0, &path_hint_).pose};
-      path_ring_[1] = AdvancePath(path_ring_[0], period_s_);
-      path_ring_[2] = AdvancePath(path_ring_[1], period_s_);
+      path_ring_[0] = {0.0, 0.0, plan_->spline().Evaluate(0.0, &path_hint_).pose, period_s_};
+      path_ring_[1] = AdvancePath(path_ring_[0], period_s_, period_s_);
+      path_ring_[2] = AdvancePath(path_ring_[1], period_s_, period_s_);
       segment_.anchor = path_ring_[0].pose;
     }
     ghost_ = segment_.anchor;
@@ -635,12 +635,13 @@ Twist2 Planner::TravelBetween(double tau0, double tau1) const {
   }
 }
 
-Planner::PathEntry Planner::AdvancePath(const PathEntry& from, double dtau) {
+Planner::PathEntry Planner::AdvancePath(const PathEntry& from, double dtau, double dt_s) {
   // The ghost's progress along the path in one tick: accelerate at A_r under
   // the speed limit v_lim(s) (docs/math.md §9); on the final ramp switch to a
   // closed-form stop so that it ends at the path's end with v = 0 exactly.
   const double length = plan_->spline().length_m();
   PathEntry to = from;
+  to.dt_s = dt_s;
   if (!path_braking_ && from.s >= plan_->profile().final_brake_start_m()) {
     path_braking_ = true;
     path_brake_ =
@@ -710,6 +711,7 @@ const Reference& Planner::Step(double t_s, const Pose2& estimate) {
   ref.kind = KindOf(segment_);
   ref.track = true;
   Twist2 next{};
+  double accel_dt = dt;  // between the centres of this tick's travel and the next's
   switch (segment_.kind) {
     case SegmentKind::kHold:
       ref.twist = {};
@@ -752,16 +754,21 @@ const Reference& Planner::Step(double t_s, const Pose2& estimate) {
       const PathEntry& e0 = path_ring_[0];
       const PathEntry& e1 = path_ring_[1];
       const PathEntry& e2 = path_ring_[2];
-      ref.twist = {(e1.s - e0.s) / dt, WrapAngle(e1.pose.h - e0.pose.h) / dt};
-      next = {(e2.s - e1.s) / dt, WrapAngle(e2.pose.h - e1.pose.h) / dt};
+      // The ring runs two ticks ahead: each step is divided by the cycle
+      // time it was made over, not by this one's, so that a late or early
+      // cycle does not make the speed jump (the feed-forward would read
+      // that as a kick of acceleration).
+      ref.twist = {(e1.s - e0.s) / e1.dt_s, WrapAngle(e1.pose.h - e0.pose.h) / e1.dt_s};
+      next = {(e2.s - e1.s) / e2.dt_s, WrapAngle(e2.pose.h - e1.pose.h) / e2.dt_s};
+      accel_dt = 0.5 * (e1.dt_s + e2.dt_s);
       path_ring_[0] = e1;
       path_ring_[1] = e2;
-      path_ring_[2] = AdvancePath(e2, d);
+      path_ring_[2] = AdvancePath(e2, d, dt);
       if (e0.s >= plan_->spline().length_m() && e1.s >= plan_->spline().length_m()) segment_done_ = true;
       break;
     }
   }
-  ref.accel = {(next.v - ref.twist.v) / dt, (next.w - ref.twist.w) / dt};
+  ref.accel = {(next.v - ref.twist.v) / accel_dt, (next.w - ref.twist.w) / accel_dt};
   return ref;
 }
 

@@ -180,12 +180,13 @@ class Planner {
     double s = 0.0;  // [m] arc length
     double v = 0.0;  // [m/s]
     Pose2 pose;
+    double dt_s = 0.0;  // [s] the cycle time over which the ghost came here
   };
   static bool IsStraightVelocity(const Segment& s);
   static ReferenceKind KindOf(const Segment& s);
   Pose2 PoseAt(double tau) const;                        // closed-form segments
   Twist2 TravelBetween(double tau0, double tau1) const;  // (Δs, Δh) of closed-form segments
-  PathEntry AdvancePath(const PathEntry& from, double dtau);
+  PathEntry AdvancePath(const PathEntry& from, double dtau, double dt_s);
   void HoldAt(const Pose2& pose);
   void RefreshVirtualPoints(bool shift_by_one);
   bool KnotPoint(std::int64_t k, Pose2* out) const;  // virtual point k of the segment

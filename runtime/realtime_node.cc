@@ -153,14 +153,22 @@ class ControlTask {
         clock_(clock),
         t0_ns_(t0_ns),
         hooks_(hooks),
+        period_ns_(std::max<std::int64_t>(1, std::llround(scenario.params.controller.period_s * 1e9))),
         cycle_(scenario.params, GainContextOf(scenario)) {
     cycle_.Start(scenario.plant.initial_pose, parts_.drive.Read());
   }
 
   void Run() {
-    const double t = SinceStart(clock_->NowNs());
+    const std::int64_t now_ns = clock_->NowNs();
+    const double t = SinceStart(now_ns);
     CycleInput in;
-    in.t_s = t;
+    // The cycle's time is its activation's on the task's grid t0 + k·T, not
+    // the moment it woke: the discrete law, the reference model and the
+    // planner's ghost all step by T, and a late wake-up must not make the
+    // reference jump. The counts keep their own time (the filter predicts
+    // to it): carrying the pose on to the grid time at a measured or
+    // commanded twist was tried and tracked worse on the emulated board.
+    in.t_s = GridSinceStart(now_ns);
     in.encoders = parts_.drive.Read();
     std::size_t nf = 0;
     while (nf < fixes_.size() && parts_.poses.Poll(t, &fixes_[nf])) ++nf;
@@ -191,6 +199,11 @@ class ControlTask {
   std::int64_t from_port() const { return from_port_; }
   std::int64_t discarded() const { return discarded_; }
   double SinceStart(std::int64_t now_ns) const { return static_cast<double>(now_ns - t0_ns_) * 1e-9; }
+  /// The latest activation of the control grid at or before `now_ns`, since the start [s].
+  double GridSinceStart(std::int64_t now_ns) const {
+    const std::int64_t since = std::max<std::int64_t>(0, now_ns - t0_ns_);
+    return static_cast<double>(since / period_ns_ * period_ns_) * 1e-9;
+  }
 
  private:
   // The server's halt first: every command it queued before the halt is
@@ -298,6 +311,7 @@ class ControlTask {
   Clock* clock_;
   std::int64_t t0_ns_;
   const NodeHooks* hooks_;
+  std::int64_t period_ns_;  // the control grid's T, as the periodic task rounds it
   ControlCycle cycle_;
   std::array<PoseFix, kMaxFixesPerCycle> fixes_{};
   std::array<Command, kMaxCommandsPerCycle> commands_{};

@@ -7,7 +7,7 @@ through a pseudo-terminal (docs/board.md), in real time, on robot R0
 
 a. DUTY timing and command latency, for --seconds: the board times the DUTY
    frames as they arrive (board-emu --json: the gaps between consecutive ones,
-   read at its 1 ms loop turns), while one TCP client sends set_point lines
+   read at its 0.2 ms loop turns), while one TCP client sends set_point lines
    (random points within +-0.3 m) at random 10-99 ms intervals, each waiting
    for its reply. Targets: no gap longer than 2 control periods; the run's
    command latency (a command's arrival at the server to the DUTY written
@@ -17,7 +17,9 @@ b. Tracking through the board: scenarios/bench/mrac_figure_eight.yaml (60 s)
    scenario in `diffctl sim` (the controller sees the true pose). From both
    logs, the RMS and max of the lateral pose error e_y (docs/log.md) over the
    cycles in mode "path": each is the error the controller saw, to its own
-   pose estimate. Target: the board run's RMS <= 2x the simulator's. The
+   pose estimate. Target: the board run's RMS <= 2x the simulator's.
+   board-emu runs at its default --rate (5 kHz), so that a DUTY acts within
+   0.2 ms of its arrival, as on a real board (docs/board.md). The
    board run's final true pose (board-emu's) against its final estimate is
    the odometry's drift.
 
@@ -225,7 +227,7 @@ def verdict(ok):
 
 def report(a, gaps, lat, board, commands, tr):
     print(f"  a. {a.seconds:g} s on the board, set_points at random 10-99 ms intervals")
-    print(f"     DUTY gaps at the board (arrival to arrival, read at its 1 ms loop turns) [ms]: "
+    print(f"     DUTY gaps at the board (arrival to arrival, read at its 0.2 ms loop turns) [ms]: "
           f"p50 {gaps['p50']:.3f}, p99 {gaps['p99']:.3f}, p99.9 {gaps['p999']:.3f}, max {gaps['max']:.3f}, "
           f"mean {gaps['mean']:.3f} ({gaps['count']} gaps)")
     print(f"     target: no gap over 2 periods ({2 * PERIOD_MS:g} ms): {gaps['over_2_periods']} over, "

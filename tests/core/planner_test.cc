@@ -388,6 +388,40 @@ TEST(PlannerTest, FollowPathSlowsForCurvature) {
   EXPECT_GT(peak, v_limit * 0.9);
 }
 
+// A cycle that runs late or early (a real-time task's jitter) must not make
+// the path's reference speed jump: its ring of ghost poses runs two ticks
+// ahead, and a step divided by another cycle's time read 0.3·10/13 m/s here,
+// an acceleration feed-forward of −7 m/s² and back.
+TEST(PlannerTest, FollowPathSpeedIgnoresCycleJitter) {
+  Params p = TestParams(0.01);
+  Planner planner(p);
+  std::vector<Waypoint> line;
+  for (int i = 0; i <= 200; ++i) line.push_back(test::P(0.01 * i, 0.0));  // 2 m along x
+  Command c;
+  c.type = CommandType::kFollowPath;
+  c.v_mps = 0.3;
+  c.points = line;
+  ASSERT_TRUE(planner.Accept(c, {0.0, 0.0, 0.0}, 0.0));
+  double v_min = 1e9, v_max = 0.0, a_peak = 0.0, t = 0.0;
+  for (int k = 1; k <= 650; ++k) {
+    // The built-in A_r = 0.25 m/s² reaches 0.3 m/s at 1.2 s (0.18 m) and
+    // brakes from 1.82 m (6.67 s). From 1.3 s every 7th cycle wakes 3 ms late
+    // and every 11th 2 ms early.
+    const bool jitter = k >= 130;
+    t = 0.01 * k + (jitter && k % 7 == 0 ? 0.003 : 0.0) - (jitter && k % 11 == 0 ? 0.002 : 0.0);
+    const Reference& r = planner.Step(t, planner.reference().pose);
+    planner.Observe(PoseError{}, r.pose);
+    if (k >= 150 && k <= 600) {
+      v_min = std::min(v_min, r.twist.v);
+      v_max = std::max(v_max, r.twist.v);
+      a_peak = std::max(a_peak, std::abs(r.accel.v));
+    }
+  }
+  EXPECT_TRUE(Near(v_min, 0.3, {.abs = 1e-9}));
+  EXPECT_TRUE(Near(v_max, 0.3, {.abs = 1e-9}));
+  EXPECT_LT(a_peak, 1e-6);
+}
+
 TEST(PlannerTest, AcceptRejectsWhatDoesNotFit) {
   Params p = TestParams();
   p.planner.max_trajectory_points = 2;

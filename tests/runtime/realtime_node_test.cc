@@ -44,6 +44,10 @@ TEST(RealtimeNodeTest, ControlRunsEveryPeriodAndEveryRowIsAccountedFor) {
   EXPECT_EQ(sum.control.activations, sum.cycles);
   EXPECT_EQ(sum.log_rows + sum.log_dropped, sum.cycles);
   EXPECT_EQ(static_cast<std::int64_t>(sink.t.size()), sum.log_rows);
+  // Each cycle is stamped with its activation's time on the grid t0 + k·T
+  // (not its wake-up's): the planner and the law step by whole periods.
+  const double period = s.params.controller.period_s;
+  for (const double t : sink.t) EXPECT_NEAR(t / period, std::round(t / period), 1e-9) << t;
   // Rows in order, one period apart unless an overrun skipped activations.
   int gaps = 0;
   for (std::size_t k = 1; k < sink.t.size(); ++k) {
