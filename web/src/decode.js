@@ -114,6 +114,39 @@ function decodeBoard(v, warnings) {
   };
 }
 
+export const POSE_SOURCE_TYPES = new Set(["ssl_vision", "udp"]);
+
+/**
+ * A network pose source's health (docs/pose-sources.md), in the frames of a
+ * run with one (io/web_server.cc). As `board`: every field null when missing
+ * or of the wrong type (a warning when present); an unknown type is kept,
+ * with a warning. `offset_s` and `age_s` are null until the first datagram
+ * and fix.
+ */
+function decodePoses(v, warnings) {
+  if (!isObj(v)) return null;
+  const field = (key, check) => {
+    if (!(key in v) || v[key] === null || v[key] === undefined) return null;
+    if (check(v[key])) return v[key];
+    warnings.push(`poses.${key}: unexpected value`);
+    return null;
+  };
+  const nonNeg = (x) => isNum(x) && x >= 0;
+  const type = field("type", (x) => typeof x === "string");
+  if (type !== null && !POSE_SOURCE_TYPES.has(type)) warnings.push(`poses.type: unknown type '${type}'`);
+  return {
+    type,
+    fps: field("fps", nonNeg),
+    offset_s: field("offset_s", isNum),
+    lat_p50_ms: field("lat_p50_ms", isNum),
+    lat_p99_ms: field("lat_p99_ms", isNum),
+    age_s: field("age_s", nonNeg),
+    fixes: field("fixes", isCount),
+    dropped: field("dropped", isCount),
+    filtered: field("filtered", isCount),
+  };
+}
+
 function decodeFrame(m, warnings) {
   if (!isNum(m.t)) return { invalid: "frame without a finite number t" };
   const pose = numArray(m.pose, 3);
@@ -145,6 +178,7 @@ function decodeFrame(m, warnings) {
     dropped: isNum(m.dropped) ? m.dropped : null,
     timing: opt(m, "timing", decodeTiming, warnings),
     board: opt(m, "board", (v) => decodeBoard(v, warnings), warnings),
+    poses: opt(m, "poses", (v) => decodePoses(v, warnings), warnings),
   };
 }
 

@@ -11,6 +11,7 @@ import { Plots } from "./plots.js";
 import { Connection, wsUrlFor, tokenFromHash } from "./connection.js";
 import { applyMotionControls, takesMotion } from "./controls.js";
 import { formatBoard } from "./board.js";
+import { formatPoses } from "./poses.js";
 import * as P from "./protocol.js";
 
 const $ = (id) => document.getElementById(id);
@@ -464,6 +465,26 @@ function updateBoard(f) {
   $("st-board-status-wrap").classList.toggle("has-warn", b.statusWarn);
 }
 
+/** The "pose source" group: shown only while the frames carry poses (src/poses.js). */
+function updatePoses(f) {
+  const p = formatPoses(f?.poses);
+  $("st-poses").hidden = !p;
+  if (!p) return;
+  const src = $("st-poses-src");
+  src.className = p.error ? "poses-error" : "poses-ok";
+  src.title = p.typeTitle;
+  $("st-poses-type").textContent = p.type;
+  $("st-poses-rate").textContent = p.rate;
+  $("st-poses-rate-wrap").title = p.rateTitle;
+  $("st-poses-latency").textContent = p.latency;
+  $("st-poses-offset").textContent = p.offset;
+  $("st-poses-age").textContent = p.age;
+  $("st-poses-dropped").textContent = p.dropped;
+  $("st-poses-dropped-wrap").classList.toggle("has-warn", p.droppedWarn);
+  $("st-poses-filtered").textContent = p.filtered;
+  $("st-poses-filtered-wrap").classList.toggle("has-warn", p.filteredWarn);
+}
+
 function updateStatus() {
   const c = $("st-conn");
   let label = conn_.state;
@@ -486,6 +507,7 @@ function updateStatus() {
   } else $("st-sigma").textContent = "—";
   $("st-vision").textContent = f ? (f.vision ? "fused" : "odometry") : "—";
   updateBoard(f);
+  updatePoses(f);
   $("st-dropped").textContent = String(store.dropped());
   $("st-rate").textContent = store.messageRate(performance.now()).toFixed(0);
   $("st-bad").textContent = String(store.bad);
