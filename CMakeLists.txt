@@ -42,6 +42,8 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
+# The league's SSL-Vision messages (proto/): Debian's libprotobuf-dev and protobuf-compiler.
+find_package(Protobuf REQUIRED)
 
 # Version and source root, known to every target.
 add_compile_definitions(DIFFCTL_VERSION="${PROJECT_VERSION}" DIFFCTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -51,6 +53,7 @@ add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(config)
 add_subdirectory(runtime)
+add_subdirectory(proto)
 add_subdirectory(io)
 add_subdirectory(apps)
 add_subdirectory(tools)
