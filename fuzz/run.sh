@@ -35,7 +35,7 @@ fi
 findings=build-fuzz/findings
 status=0
 
-for target in codec loader board; do
+for target in codec loader board ssl_vision udp_pose; do
   corpus=$work/corpus-$target
   cp -r "fuzz/corpus/$target" "$corpus"
   seeds=$(find "$corpus" -type f | wc -l)
