@@ -1,6 +1,7 @@
 #include "apps/board_emu.h"
 
 #include <fcntl.h>
+#include <sched.h>
 #include <sys/stat.h>
 #include <termios.h>
 #include <unistd.h>
@@ -400,6 +401,16 @@ int RunBoardEmu(const BoardEmuOptions& o) {
                o.duration_s > 0.0 ? fmt::format(" for {} s", o.duration_s) : "");
   }
   LoopResult r(expect_period_s);
+  if (o.priority > 0) {
+    // A board is its own computer: its loop must not wait behind the host's
+    // other work on a shared machine, or its stalls would read as the host's.
+    sched_param sp{};
+    sp.sched_priority = o.priority;
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0 && !o.quiet) {
+      fmt::print(stderr, "diffctl: note: board-emu runs with the normal scheduler ({}): its "
+                         "timing includes this machine's other work\n", std::strerror(errno));
+    }
+  }
   RunLoop(o, scenario.params.runtime.physics_rate_hz, &emu, &port, &r);
   port.reset();  // the link removed before the summary
   if (!o.json_path.empty()) WriteJson(o.json_path, r, emu);

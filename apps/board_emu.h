@@ -33,6 +33,7 @@ struct BoardEmuOptions {
   std::string json_path;               // the JSON summary at the end; empty: none
   double expect_period_s = 0.0;        // the host's DUTY period; 0: the config's controller.period
   double rate_hz = 5000.0;             // the board's loop: runtime.physics_rate of the emulated robot
+  int priority = 85;                   // SCHED_FIFO priority of the loop; 0: the normal scheduler
   bool quiet = false;
 };
 

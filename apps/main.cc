@@ -332,6 +332,11 @@ CLI::App* AddBoardEmu(CLI::App& app, diffctl::BoardEmuOptions* o) {
                   "counts this often, so a DUTY acts within one turn of its arrival (default 5000; "
                   "it is runtime.physics_rate of the emulated robot)")
       ->check(CLI::Range(100.0, 20000.0));
+  emu->add_option("--priority", o->priority,
+                  "SCHED_FIFO priority of the board's loop, so that the host's timing is measured "
+                  "against a board that keeps its own (default 85; 0: the normal scheduler; "
+                  "without the privilege: the normal scheduler, with a note)")
+      ->check(CLI::Range(0, 99));
   emu->add_flag("-q,--quiet", o->quiet, "No status lines nor summary (the path is still printed)");
   return emu;
 }

@@ -19,6 +19,7 @@
 #include "io/board_drive.h"
 #include "io/command_server.h"
 #include "io/log_writer.h"
+#include "io/net_pose_source.h"
 #include "io/report.h"
 #include "io/summary_json.h"
 #include "runtime/realtime_node.h"
@@ -175,16 +176,45 @@ int RunRealtime(const RunOptions& options) {
                          "ignored with a motor board\n");
     }
   }
+  // The absolute poses: the simulated camera (the simulated robot's), none,
+  // or a network source (docs/pose-sources.md).
+  const PoseSourceParams& pose_params = scenario.params.pose_source;
+  std::unique_ptr<NetPoseSource> net_poses;
+  if (pose_params.type == PoseSourceType::kSslVision || pose_params.type == PoseSourceType::kUdp) {
+    NetPoseSourceOptions po;
+    po.source = pose_params;
+    po.field = scenario.params.field;
+    // The receiver: at the vision task's priority (docs/realtime.md).
+    if (scenario.params.runtime.policy == SchedulingPolicy::kFifo) {
+      po.priority = scenario.params.runtime.priorities[2];
+    }
+    net_poses = std::make_unique<NetPoseSource>(po);
+  }
+  const bool odometry_only = !net_poses && (board || pose_params.type == PoseSourceType::kNone);
+  if (board && pose_params.type == PoseSourceType::kSim && !o.quiet) {
+    fmt::print(stderr, "diffctl: note: pose_source.type: sim is the simulated robot's camera: "
+                       "with a motor board the estimate runs on odometry only\n");
+  }
   if (!o.quiet) {
-    fmt::print(stderr, "diffctl: running {} in real time{}{} (Ctrl-C stops)\n",
+    const std::string poses =
+        net_poses ? fmt::format(" (poses: {})", net_poses->Describe())
+        : odometry_only ? std::string(" (odometry only)")
+                        : std::string();
+    fmt::print(stderr, "diffctl: running {} in real time{}{}{} (Ctrl-C stops)\n",
                o.script_path.empty() ? (board ? "the robot" : "the simulated robot") : o.script_path,
-               board ? fmt::format(" on the motor board at {} (odometry only)", board_port) : "",
+               board ? fmt::format(" on the motor board at {}", board_port) : "", poses,
                o.duration_s > 0.0 ? fmt::format(" for {} s", o.duration_s) : "");
   }
   auto status = [&](const NodeStatus& s) {
     if (o.quiet) return;
-    const std::string halted =
+    std::string halted =
         s.mode == MotionMode::kHalted ? fmt::format("  ({})", HaltReasonName(s.halt_reason)) : "";
+    if (s.has_poses) {  // a network pose source, as on the page
+      const PoseSourceHealth& p = s.poses;
+      halted = fmt::format("  poses {:.0f}/s, latency p50 {:.1f} ms, offset {:.3f} s", p.fixes_per_s,
+                           p.latency_p50_ms, p.clock_offset_s) +
+               halted;
+    }
     if (s.has_link) {  // the board's link as the control task saw it, as on the page
       const LinkHealth& l = s.link;
       fmt::print(stderr,
@@ -203,15 +233,19 @@ int RunRealtime(const RunOptions& options) {
   };
   MonotonicClock clock;
   NodeSummary sum;
+  NoPoseSource no_poses;
   if (board) {
-    // The motor board: odometry only until a pose source is configured.
-    NoPoseSource no_poses;
-    sum = RunRealtimeNode(scenario, NodeParts{*board, no_poses, nullptr}, o.duration_s, log.get(),
+    // The motor board; poses from the network, or odometry only.
+    PoseSource& poses = net_poses ? static_cast<PoseSource&>(*net_poses) : no_poses;
+    sum = RunRealtimeNode(scenario, NodeParts{*board, poses, nullptr}, o.duration_s, log.get(),
                           g_stop, status, &hooks);
   } else {
-    // The simulated robot (its plant, camera and events).
+    // The simulated robot (its plant, its camera unless another source is set, events).
     SimRobot robot(scenario, &clock);
-    sum = RunRealtimeNode(scenario, NodeParts{robot, robot, &robot}, o.duration_s, log.get(),
+    PoseSource& poses = net_poses      ? static_cast<PoseSource&>(*net_poses)
+                        : odometry_only ? static_cast<PoseSource&>(no_poses)
+                                        : static_cast<PoseSource&>(robot);
+    sum = RunRealtimeNode(scenario, NodeParts{robot, poses, &robot}, o.duration_s, log.get(),
                           g_stop, status, &hooks);
   }
   if (server) server->Stop();
@@ -267,6 +301,7 @@ int RunRealtime(const RunOptions& options) {
   if (!summary_path.empty()) {
     nlohmann::ordered_json j;
     j["wall_s"] = sum.wall_s;
+    j["clock_zero_ns"] = sum.t0_ns;  // CLOCK_MONOTONIC of the log's t = 0
     j["cycles"] = sum.cycles;
     j["log_rows"] = sum.log_rows;
     j["log_dropped"] = sum.log_dropped;
@@ -321,6 +356,12 @@ int RunRealtime(const RunOptions& options) {
                     {"status_seen", h.status_seen},
                     {"battery_mv", h.battery_mv},
                     {"clock_offset_us", h.offset_ns * 1e-3}};
+    }
+    if (sum.has_poses) {
+      j["pose_source"] = PoseSourceHealthJson(sum.poses);
+      // How long a fix waited for the cycle that passed it to the filter.
+      j["pose_source"]["fuse_delay_us"] = HistogramBriefJson(sum.fix_delay);
+      j["pose_source"]["fuse_delay_us"]["count"] = sum.fix_delay.count();
     }
     j["timing"] = {{"control", TaskStatsToJson(sum.control)},
                    {"supervisor", TaskStatsToJson(sum.supervisor)},

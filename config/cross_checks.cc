@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "config/endpoint.h"
 #include "config/loader_impl.h"
 #include "core/ekf.h"
 
@@ -73,6 +74,27 @@ void CheckHistoryRing(const LoadState& st) {
             "ceil(ekf.history_s / controller.period) + 2 <= " + limit + " entries");
 }
 
+// The network pose sources' addresses parse (a multicast group is allowed:
+// it is joined on a real field; tests and the defaults of udp use loopback).
+void CheckPoseSource(const LoadState& st) {
+  const PoseSourceParams& p = st.scenario.params.pose_source;
+  const bool network = p.type == PoseSourceType::kSslVision || p.type == PoseSourceType::kUdp;
+  if (!network) return;
+  Endpoint e;
+  std::string why;
+  if (!p.listen.empty() && ParseEndpoint(p.listen, &e, &why) && e.port == 0) {
+    why = "the port must be a number from 1 to 65535";
+  }
+  if (!p.listen.empty() && !why.empty()) {
+    FailCross(st, {"pose_source.listen"}, why, p.listen,
+              "address:port with a numeric address, e.g. 127.0.0.1:10010 or [::1]:10010");
+  }
+  if (!p.interface.empty() && !IsIpv4Address(p.interface)) {
+    FailCross(st, {"pose_source.interface"}, "not a numeric IPv4 address", p.interface,
+              "a local IPv4 address, e.g. 192.168.1.20, or empty");
+  }
+}
+
 }  // namespace
 
 // Checks that involve more than one key, on the merged values.
@@ -108,6 +130,7 @@ void CheckCrossKeys(const LoadState& st) {
     }
   }
   // planner.max_path_points >= 2 is the lower bound of its range in the schema.
+  CheckPoseSource(st);
 }
 
 // ---- What this version cannot do yet -----------------------------------------------

@@ -106,6 +106,24 @@ ConfigValue ParseValue(const YAML::Node& node, const ValueSpec& spec, std::strin
       value.text = node.Scalar();
       return value;
     }
+    case KeyType::kIntegerList: {
+      // `[]`, `[0, 2]`; a single id `3` is taken as `[3]`.
+      if (node.IsNull()) return value;
+      if (node.IsScalar()) {
+        value.numbers = {ParseNumber(node, spec, true, file, key, allowed, line)};
+        return value;
+      }
+      if (!node.IsSequence()) Fail(file, line, key, "expected a list of integers", Got(node), allowed);
+      if (static_cast<int>(node.size()) > spec.length) {
+        Fail(file, line, key, "too many (at most " + std::to_string(spec.length) + ")", Got(node),
+             allowed);
+      }
+      for (std::size_t i = 0; i < node.size(); ++i) {
+        const std::string element = std::string(key) + "[" + std::to_string(i) + "]";
+        value.numbers.push_back(ParseNumber(node[i], spec, true, file, element, allowed, line));
+      }
+      return value;
+    }
     case KeyType::kBool: {
       const std::optional<bool> b = ScalarBool(node);
       if (!b) Fail(file, line, key, "expected true or false", Got(node), allowed);

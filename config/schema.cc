@@ -51,6 +51,8 @@ constexpr KeyType TypeOf() {
     return KeyType::kNumberOrAuto;
   } else if constexpr (std::is_same_v<T, std::string>) {
     return KeyType::kString;
+  } else if constexpr (std::is_same_v<T, std::vector<int>>) {
+    return KeyType::kIntegerList;
   } else {
     static_assert(IsOptional<T>::value, "unsupported field type");
     return KeyType::kListOrAuto;
@@ -65,6 +67,8 @@ constexpr int LengthOf() {
     return static_cast<int>(std::tuple_size_v<T>);
   } else if constexpr (IsOptional<T>::value) {
     return LengthOf<typename T::value_type>();
+  } else if constexpr (std::is_same_v<T, std::vector<int>>) {
+    return kMaxIntegerListLength;
   } else {
     return 1;
   }
@@ -75,6 +79,8 @@ ConfigValue ToValue(const T& field) {
   ConfigValue v;
   if constexpr (std::is_same_v<T, std::string>) {
     v.text = field;
+  } else if constexpr (std::is_same_v<T, std::vector<int>>) {
+    v.numbers.assign(field.begin(), field.end());
   } else if constexpr (std::is_same_v<T, Pose2>) {
     v.numbers = {field.x, field.y, field.h};
   } else if constexpr (IsStdArray<T>::value) {
@@ -95,6 +101,9 @@ template <typename T>
 void FromValue(const ConfigValue& v, T* field) {
   if constexpr (std::is_same_v<T, std::string>) {
     *field = v.text;
+  } else if constexpr (std::is_same_v<T, std::vector<int>>) {
+    field->clear();
+    for (const double n : v.numbers) field->push_back(static_cast<int>(n));
   } else if constexpr (std::is_same_v<T, Pose2>) {
     *field = {v.numbers[0], v.numbers[1], v.numbers[2]};
   } else if constexpr (IsStdArray<T>::value) {
@@ -527,6 +536,38 @@ std::vector<KeySpec> BuildSchema() {
                       {"board.brake", "", AnyFinite(),
                        "stopped motors are shorted (brake) instead of left coasting"}));
 
+  // pose_source: absolute poses for the EKF, docs/pose-sources.md.
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.pose_source.type),
+                      {"pose_source.type", "", {},
+                       "sim: the simulated camera (none with a motor board); none: odometry "
+                       "only; ssl_vision: SSL-Vision detection packets; udp: JSON pose datagrams",
+                       {"sim", "none", "ssl_vision", "udp"}}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.pose_source.listen),
+                      {"pose_source.listen", "", AnyFinite(),
+                       "address:port to receive on; empty: 224.5.23.2:10006 (the league's "
+                       "vision group) for ssl_vision, 127.0.0.1:10010 for udp"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.pose_source.interface),
+                      {"pose_source.interface", "", AnyFinite(),
+                       "local IPv4 address of the network interface a multicast group is "
+                       "joined on; empty: the system's choice"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.pose_source.team),
+                      {"pose_source.team", "", {}, "ssl_vision: our robot's team",
+                       {"yellow", "blue"}}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.pose_source.robot_id),
+                      {"pose_source.robot_id", "", Closed(0, 1e6),
+                       "our robot's id (ssl_vision; udp: a datagram with another \"id\" is "
+                       "dropped)"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.pose_source.min_confidence),
+                      {"pose_source.min_confidence", "", Closed(0, 1),
+                       "ssl_vision: detections less confident are dropped"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.pose_source.cameras),
+                      {"pose_source.cameras", "", Closed(0, 63),
+                       "ssl_vision: the camera ids used; empty: all"}));
+  k.push_back(MakeKey(DIFFCTL_FIELD(params.pose_source.max_rate_hz),
+                      {"pose_source.max_rate", "1/s", Closed(1, 10000),
+                       "fixes a second passed to the filter at most; more are dropped as a "
+                       "flood"}));
+
   // plant (scenario only): the true robot, docs/config.md "plant".
   k.push_back(MakeKey(DIFFCTL_FIELD(plant.model), {"plant.model",
                                                    "",
@@ -666,6 +707,7 @@ std::string FormatValue(const ValueSpec& spec, const ConfigValue& value) {
     case KeyType::kEnum:
       return std::string(spec.choices.at(static_cast<std::size_t>(value.numbers.at(0))));
     case KeyType::kNumberList:
+    case KeyType::kIntegerList:
     case KeyType::kListOrAuto: {
       std::string s = "[";
       for (std::size_t i = 0; i < value.numbers.size(); ++i) {
@@ -717,6 +759,9 @@ std::string AllowedText(const ValueSpec& spec, bool with_unit) {
     case KeyType::kListOrAuto:
       return "auto, or " + std::to_string(spec.length) + " numbers, each " +
              BoundsText(spec.bounds, spec.name) + unit;
+    case KeyType::kIntegerList:
+      return "a list of up to " + std::to_string(spec.length) + " integers, each " +
+             BoundsText(spec.bounds, spec.name, /*integer=*/true) + unit;
   }
   return "";
 }

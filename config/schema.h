@@ -18,6 +18,9 @@
 namespace diffctl {
 
 /// What a key's YAML value looks like.
+/// The longest kIntegerList.
+inline constexpr int kMaxIntegerListLength = 64;
+
 enum class KeyType {
   kNumber,        // a finite number
   kInteger,       // a whole number
@@ -27,6 +30,7 @@ enum class KeyType {
   kNumberOrAuto,  // a number, or `auto` (derived from other keys)
   kListOrAuto,    // a number list, or `auto`
   kString,        // a text (a device path), in `text`
+  kIntegerList,   // any number (up to `length`) of whole numbers: a set of ids
 };
 
 /// An interval of allowed values; each end may be open, closed or absent

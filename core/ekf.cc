@@ -283,12 +283,12 @@ int Ekf::Index(int age) const {
   return i < 0 ? i + n : i;
 }
 
-FixOutcome Ekf::Correct(const Vector3d& z, Entry* e) {
+FixOutcome Ekf::Correct(const Vector3d& z, const Vector3d& var, Entry* e) {
   auto reinitialize = [&] {
     // x̂_pose = z, P_pose = R_v, pose-bias cross terms 0, biases kept (docs/math.md §7.1).
     e->x.head<3>() = z;
     e->x(2) = WrapAngle(z(2));
-    e->p.topLeftCorner<3, 3>() = vision_var_.asDiagonal();
+    e->p.topLeftCorner<3, 3>() = var.asDiagonal();
     e->p.topRightCorner<3, 3>().setZero();
     e->p.bottomLeftCorner<3, 3>().setZero();
     rejection_streak_ = 0;
@@ -304,7 +304,7 @@ FixOutcome Ekf::Correct(const Vector3d& z, Entry* e) {
   Vector3d nu = z - e->x.head<3>();
   nu(2) = WrapAngle(nu(2));
   Matrix3d s = e->p.topLeftCorner<3, 3>();
-  s.diagonal() += vision_var_;
+  s.diagonal() += var;
   const Matrix3d s_inv = s.inverse();
   const double d2 = nu.dot(s_inv * nu);
   last_nis_ = d2;
@@ -331,7 +331,7 @@ FixOutcome Ekf::Correct(const Vector3d& z, Entry* e) {
   dp.noalias() -= k * e->p.topRows<3>();
   e->p = dp;
   e->p.noalias() -= dp.leftCols<3>() * k.transpose();
-  e->p.noalias() += k * vision_var_.asDiagonal() * k.transpose();
+  e->p.noalias() += k * var.asDiagonal() * k.transpose();
   Symmetrize(&e->p);
   ++counters_.accepted;
   return FixOutcome::kAccepted;
@@ -373,6 +373,12 @@ FixOutcome Ekf::FuseDeferred(const PoseFix& fix) {
     return FixOutcome::kTooOld;
   }
   const Vector3d z(fix.pose.x, fix.pose.y, fix.pose.h);
+  // R_v: the source's σ of this fix where it gives one, else the configured.
+  Vector3d var = vision_var_;
+  if (std::isfinite(fix.sigma_xy_m) && fix.sigma_xy_m > 0.0) {
+    var(0) = var(1) = fix.sigma_xy_m * fix.sigma_xy_m;
+  }
+  if (std::isfinite(fix.sigma_h_rad) && fix.sigma_h_rad > 0.0) var(2) = fix.sigma_h_rad * fix.sigma_h_rad;
   // Newest entry k with t_k ≤ t_c + 1 ns: the ring's times fall with age, so
   // a binary search for the smallest such age.
   int lo = 0, hi = oldest_age;
@@ -393,7 +399,7 @@ FixOutcome Ekf::FuseDeferred(const PoseFix& fix) {
   const Entry& at = ring_[Index(age)];
   if (age == 0 || t_c - at.t_s <= kTimeMatch_s) {
     // At a tick: correct that entry in place; the later ticks wait for Settle.
-    const FixOutcome outcome = Correct(z, &ring_[Index(age)]);
+    const FixOutcome outcome = Correct(z, var, &ring_[Index(age)]);
     if (outcome != FixOutcome::kRejected) stale_age_ = age;
     return outcome;
   }
@@ -402,7 +408,7 @@ FixOutcome Ekf::FuseDeferred(const PoseFix& fix) {
   const double tick_s = tick.t_s - at.t_s;
   const double alpha = (t_c - at.t_s) / tick_s;  // in (0, 1): t_k + 1 ns < t_c < t_j − 1 ns
   Propagate(at, tick.d_left_m, tick.d_right_m, tick_s, alpha, &scratch_);
-  const FixOutcome outcome = Correct(z, &scratch_);
+  const FixOutcome outcome = Correct(z, var, &scratch_);
   if (outcome == FixOutcome::kRejected) return outcome;
   const double t_j = tick.t_s;
   Propagate(scratch_, tick.d_left_m, tick.d_right_m, tick_s, 1.0 - alpha, &tick);

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -24,6 +25,11 @@ namespace diffctl {
 struct PoseFix {
   double t_s = 0.0;  // [s] capture time
   Pose2 pose;        // measured pose z = (x, y, h)
+  // The source's own σ of this fix [m, rad]; NaN (or not > 0): the
+  // configured ekf.vision_sigma_xy / vision_sigma_h.
+  double sigma_xy_m = NAN;
+  double sigma_h_rad = NAN;
+  double arrival_s = NAN;  // [s] when it reached us, on the t_s clock (NaN: not measured)
 };
 
 /// What Fuse did with a fix.
@@ -184,7 +190,7 @@ class Ekf {
   void Propagate(const Entry& in, double d_left_m, double d_right_m, double tick_s, double fraction,
                  Entry* out) const;
   /// Gate-and-update of `e` with z; returns the outcome and updates counters and the streak.
-  FixOutcome Correct(const Eigen::Vector3d& z, Entry* e);
+  FixOutcome Correct(const Eigen::Vector3d& z, const Eigen::Vector3d& var, Entry* e);
   /// Re-predicts the entries from age `from_age` − 1 down to `to_age` from their inputs.
   void Replay(int from_age, int to_age);
   int Index(int age) const;  // ring index of the entry `age` ticks before the newest

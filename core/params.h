@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/kinematics.h"
 
@@ -177,6 +178,21 @@ struct BoardParams {
   bool brake = false;                // stopped motors shorted (brake), else coasting
 };
 
+enum class PoseSourceType { kSim, kNone, kSslVision, kUdp };
+enum class SslTeam { kYellow, kBlue };
+
+/// Where absolute poses come from (docs/pose-sources.md).
+struct PoseSourceParams {
+  PoseSourceType type = PoseSourceType::kSim;
+  std::string listen;                 // address:port; empty: the type's default
+  std::string interface;              // a multicast group is joined on this local address; empty: any
+  SslTeam team = SslTeam::kYellow;    // ssl_vision
+  int robot_id = 0;                   // ssl_vision; udp: datagrams with another "id" are dropped
+  double min_confidence = 0.5;        // ssl_vision
+  std::vector<int> cameras;           // ssl_vision camera ids used; empty: all
+  double max_rate_hz = 400;           // fixes a second passed on; more are dropped (a flood)
+};
+
 /// The playing field: set_point targets must lie inside it.
 struct FieldParams {
   double x_min_m = -2.5;
@@ -199,6 +215,7 @@ struct Params {
   ServerParams server;
   FieldParams field;
   BoardParams board;
+  PoseSourceParams pose_source;
 };
 
 /// Planner ramps after "auto" is resolved from the limits (docs/math.md §10 P1).

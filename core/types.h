@@ -14,6 +14,9 @@ inline constexpr double kTwoPi = 2.0 * std::numbers::pi;
 /// Wraps an angle to [-π, π): wrap(a) = a − 2π·floor((a + π)/2π). docs/math.md §1.
 /// A non-finite input stays non-finite (callers detect it).
 inline double WrapAngle(double a_rad) {
+  // Beyond ~1e15 rad the product kTwoPi·floor(…) loses the fraction (an
+  // angle of 1.26e17 came out as −16): the exact remainder there.
+  if (std::abs(a_rad) > 1e15) a_rad = std::remainder(a_rad, kTwoPi);
   double r = a_rad - kTwoPi * std::floor((a_rad + kPi) / kTwoPi);
   // Rounding can land one ulp outside near ±π (e.g. a = π − 1 ulp gives −π − 1 ulp).
   if (r < -kPi) r += kTwoPi;

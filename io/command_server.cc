@@ -1,4 +1,5 @@
 #include "io/command_server.h"
+#include "io/summary_json.h"
 
 #include <algorithm>
 #include <array>
@@ -168,6 +169,7 @@ std::string CommandServer::Impl::StatusBody() {
   for (NodeTask t : kNodeTasks) timing[NodeTaskName(t)] = TaskStatsToJson(port.Stats(t));
   j["timing"] = timing;
   if (s.has_link) j["board"] = LinkJson(s.link);
+  if (s.has_poses) j["pose_source"] = PoseSourceHealthJson(s.poses);
   j["command_latency_us"] = HistogramBriefJson(port.CommandLatency());
   j["connections"] = {{"open", c.open.load(std::memory_order_relaxed)},
                       {"accepted", c.connections.load(std::memory_order_relaxed)},

@@ -1,5 +1,7 @@
 #include "io/summary_json.h"
 
+#include <cmath>
+
 #include <fstream>
 #include <stdexcept>
 
@@ -77,6 +79,30 @@ void WriteSummaryFile(const std::string& path, const nlohmann::ordered_json& sum
   std::ofstream out(path);
   out << summary.dump(2) << '\n';
   if (!out) throw std::runtime_error(fmt::format("cannot write the summary '{}'", path));
+}
+
+nlohmann::ordered_json PoseSourceHealthJson(const PoseSourceHealth& h) {
+  auto number = [](double v) {
+    return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+  };
+  nlohmann::ordered_json j;
+  j["type"] = h.type.data();
+  j["listen"] = h.listen.data();
+  j["clock_offset_s"] = h.offset_valid ? number(h.clock_offset_s) : nlohmann::ordered_json(nullptr);
+  j["latency_ms"] = {{"p50", number(h.latency_p50_ms)}, {"p99", number(h.latency_p99_ms)}};
+  j["fixes_per_s"] = h.fixes_per_s;
+  j["last_fix_age_s"] = number(h.last_fix_age_s);
+  j["datagrams"] = h.datagrams;
+  j["fixes"] = h.fixes;
+  j["geometry_packets"] = h.geometry;
+  j["rejected"] = {{"malformed", h.malformed},       {"oversized", h.oversized},
+                   {"no_detection", h.no_detection}, {"camera", h.camera},
+                   {"wrong_robot", h.wrong_robot},   {"low_confidence", h.low_confidence},
+                   {"non_finite", h.non_finite},     {"no_orientation", h.no_orientation},
+                   {"out_of_field", h.out_of_field}, {"flood", h.flood},
+                   {"queue_full", h.queue_full},     {"gate", h.gated},
+                   {"too_old", h.too_old},           {"from_future", h.from_future}};
+  return j;
 }
 
 }  // namespace diffctl

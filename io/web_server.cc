@@ -622,6 +622,23 @@ void CommandServer::Impl::TelemetryTick() {
                   {"status", s.link.status},
                   {"battery_mv", s.link.battery_mv}};
   }
+  if (s.has_poses) {
+    // A network pose source's health, brief (status has all of it).
+    const PoseSourceHealth& p = s.poses;
+    auto num = [](double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr); };
+    const std::int64_t dropped = p.malformed + p.oversized + p.no_detection + p.camera +
+                                 p.wrong_robot + p.low_confidence + p.non_finite +
+                                 p.no_orientation + p.out_of_field + p.flood + p.queue_full;
+    j["poses"] = {{"type", p.type.data()},
+                  {"fps", p.fixes_per_s},
+                  {"offset_s", p.offset_valid ? num(p.clock_offset_s) : nlohmann::ordered_json(nullptr)},
+                  {"lat_p50_ms", num(p.latency_p50_ms)},
+                  {"lat_p99_ms", num(p.latency_p99_ms)},
+                  {"age_s", num(p.last_fix_age_s)},
+                  {"fixes", p.fixes},
+                  {"dropped", dropped},
+                  {"filtered", p.gated + p.too_old + p.from_future}};
+  }
   if (frames_built++ % kTimingEvery == 0) {
     nlohmann::ordered_json timing;
     for (NodeTask t : kNodeTasks) {

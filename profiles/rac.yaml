@@ -139,3 +139,13 @@ board:
   invert_left_motor: false                # [-] the board negates the left wheel's duty
   invert_right_motor: false               # [-] the board negates the right wheel's duty
   brake: false                            # [-] stopped motors shorted instead of coasting
+
+pose_source:
+  type: sim                               # [-] sim (the simulated camera), none, ssl_vision, udp
+  listen: ""                              # [-] address:port; empty: the type's default
+  interface: ""                           # [-] local IPv4 address a multicast group is joined on
+  team: yellow                            # [-] ssl_vision: our team
+  robot_id: 0                             # [-] our robot's id
+  min_confidence: 0.5                     # [-] ssl_vision: less confident detections are dropped
+  cameras: []                             # [-] ssl_vision: camera ids used; empty: all
+  max_rate: 400                           # [1/s] fixes a second at most (more: a flood)

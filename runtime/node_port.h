@@ -16,6 +16,7 @@
 #include "config/scenario.h"
 #include "core/planner.h"
 #include "runtime/drive.h"
+#include "runtime/pose_source.h"
 #include "runtime/timing_stats.h"
 
 namespace diffctl {
@@ -54,6 +55,8 @@ struct LiveStatus {
   bool last_from_port = false;            // which of the two was applied last
   bool has_link = false;                  // the drive is a motor board: its link's health
   LinkHealth link;
+  bool has_poses = false;                 // a network pose source: its health
+  PoseSourceHealth poses;
 };
 
 /// The node's tasks, for their timing statistics.

@@ -57,6 +57,7 @@ struct Shared {
   std::atomic<std::int64_t> halt_arrival_ns{0};
   TripleBuffer<LiveStatus> live;               // control → server
   Histogram command_latency{0, 10'000, 20'000};
+  Histogram fix_delay{0, 100'000, 5'000};  // a fix's arrival → the cycle that fuses it, 0..500 ms
   std::array<const TaskStats*, kNodeTasks.size()> stats{};
   // follow_path plans (validated, fitted, profiled) and set_trajectory point
   // lists (validated, copied), prepared by their producer (the server's
@@ -170,9 +171,7 @@ class ControlTask {
     // commanded twist was tried and tracked worse on the emulated board.
     in.t_s = GridSinceStart(now_ns);
     in.encoders = parts_.drive.Read();
-    std::size_t nf = 0;
-    while (nf < fixes_.size() && parts_.poses.Poll(t, &fixes_[nf])) ++nf;
-    in.fixes = {fixes_.data(), nf};
+    in.fixes = TakeFixes(t, in.encoders.t_s);
     const std::int64_t halt_seq = TakeCommands();
     const bool port_halt = halt_seq >= 0;
     in.commands = {commands_.data(), num_commands_};
@@ -199,6 +198,30 @@ class ControlTask {
   std::int64_t from_port() const { return from_port_; }
   std::int64_t discarded() const { return discarded_; }
   double SinceStart(std::int64_t now_ns) const { return static_cast<double>(now_ns - t0_ns_) * 1e-9; }
+
+  // The fixes delivered by `now_s`, the ones held back last cycle first. A
+  // fix captured after the encoders' time (a motor board's counts are up to
+  // a stream period old; a pose stream on loopback is quicker) waits for the
+  // next cycle: the filter cannot fuse a fix beyond its newest prediction.
+  std::span<const PoseFix> TakeFixes(double now_s, double encoders_t_s) {
+    std::size_t nf = 0, held = 0;
+    auto place = [&](const PoseFix& f) {
+      if (f.t_s > encoders_t_s && held < held_.size() && f.t_s < encoders_t_s + kMaxHold_s) {
+        next_held_[held++] = f;
+      } else {
+        fixes_[nf++] = f;  // (beyond the hold: the filter counts it from the future)
+        if (std::isfinite(f.arrival_s)) {
+          shared_->fix_delay.Add(std::llround((now_s - f.arrival_s) * 1e9));
+        }
+      }
+    };
+    for (std::size_t k = 0; k < num_held_ && nf < fixes_.size(); ++k) place(held_[k]);
+    PoseFix f;
+    while (nf < fixes_.size() && parts_.poses.Poll(now_s, &f)) place(f);
+    std::copy_n(next_held_.begin(), held, held_.begin());
+    num_held_ = held;
+    return {fixes_.data(), nf};
+  }
   /// The latest activation of the control grid at or before `now_ns`, since the start [s].
   double GridSinceStart(std::int64_t now_ns) const {
     const std::int64_t since = std::max<std::int64_t>(0, now_ns - t0_ns_);
@@ -258,6 +281,13 @@ class ControlTask {
     if (!shared_->log.TryPush({r, truth, has_link, link_})) {
       shared_->log_dropped.fetch_add(1, std::memory_order_relaxed);
     }
+    const bool has_poses = parts_.poses.ReadHealth(&poses_);
+    if (has_poses) {
+      const EkfCounters& ekf = cycle_.ekf().counters();
+      poses_.gated = ekf.rejected;
+      poses_.too_old = ekf.too_old;
+      poses_.from_future = ekf.from_future;
+    }
     NodeStatus& st = shared_->status.back();
     st.t_s = t;
     st.estimate = r.estimate;
@@ -268,6 +298,8 @@ class ControlTask {
     st.halt_reason = r.halt_reason;
     st.has_link = has_link;
     st.link = link_;
+    st.has_poses = has_poses;
+    if (has_poses) st.poses = poses_;
     shared_->status.Publish();
     LiveStatus& live = shared_->live.back();
     live.t_s = t;
@@ -291,6 +323,8 @@ class ControlTask {
     live.last_from_port = last_from_port_;
     live.has_link = has_link;
     live.link = link_;
+    live.has_poses = has_poses;
+    if (has_poses) live.poses = poses_;
     live.reference = r.reference.twist;
     live.desired = r.desired;
     live.measured = r.measured;
@@ -314,6 +348,10 @@ class ControlTask {
   std::int64_t period_ns_;  // the control grid's T, as the periodic task rounds it
   ControlCycle cycle_;
   std::array<PoseFix, kMaxFixesPerCycle> fixes_{};
+  static constexpr double kMaxHold_s = 0.1;
+  std::array<PoseFix, 16> held_{}, next_held_{};  // captured after the encoders' time
+  std::size_t num_held_ = 0;
+  PoseSourceHealth poses_{};
   std::array<Command, kMaxCommandsPerCycle> commands_{};
   std::array<std::int64_t, kMaxCommandsPerCycle> arrivals_{};  // 0: a script's command
   std::size_t num_commands_ = 0;
@@ -444,6 +482,12 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, const NodeParts& parts, do
   constexpr std::int64_t kGrid = kNs / 10;  // tasks start on the next 0.1 s after a 0.1 s margin
   const std::int64_t t0 = (clock.NowNs() / kGrid + 2) * kGrid;
   parts.drive.Activate(t0);
+  try {
+    parts.poses.Activate(t0);
+  } catch (...) {
+    parts.drive.Deactivate();  // a board is stopped and released whatever fails after it
+    throw;
+  }
   ControlTask control_task(scenario, parts, shared.get(), &clock, t0, hooks);
   Supervisor supervisor(p.supervisor);
   ScriptTask script_task(scenario, shared.get());
@@ -510,6 +554,7 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, const NodeParts& parts, do
   script.Stop();
   control.Stop();
   parts.drive.Deactivate();
+  parts.poses.Deactivate();
   supervisor_task.Stop();
   if (parts.sim != nullptr) parts.sim->Stop();
   log_task.Stop();
@@ -517,6 +562,13 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, const NodeParts& parts, do
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
 
   const ControlCycle& cycle = control_task.cycle();
+  summary.t0_ns = t0;
+  summary.has_poses = parts.poses.ReadHealth(&summary.poses);
+  if (summary.has_poses) {
+    summary.poses.gated = cycle.ekf().counters().rejected;
+    summary.poses.too_old = cycle.ekf().counters().too_old;
+    summary.poses.from_future = cycle.ekf().counters().from_future;
+  }
   summary.cycles = control_task.cycles();
   summary.log_rows = log_rows;
   summary.log_dropped = shared->log_dropped.load();
@@ -527,6 +579,7 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, const NodeParts& parts, do
   summary.commands_discarded = control_task.discarded();
   summary.watchdog_stops = cycle.counters().watchdog_stops;
   summary.command_latency = shared->command_latency;
+  summary.fix_delay = shared->fix_delay;
   summary.halted_by_overruns = shared->halted_by_overruns.load();
   summary.control = control.stats();
   summary.supervisor = supervisor_task.stats();

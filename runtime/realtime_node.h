@@ -38,6 +38,8 @@ struct NodeStatus {
   std::int64_t cycles = 0, overruns = 0;
   bool has_link = false;  // a motor board's link health
   LinkHealth link;
+  bool has_poses = false;  // a network pose source's health
+  PoseSourceHealth poses;
 };
 
 struct NodeSummary {
@@ -58,6 +60,10 @@ struct NodeSummary {
   bool realtime = false;  // the control task got SCHED_FIFO
   std::string final_mode;
   Pose2 final_estimate, final_truth;
+  bool has_poses = false;  // a network pose source: its health at the end
+  PoseSourceHealth poses;
+  std::int64_t t0_ns = 0;  // CLOCK_MONOTONIC of t = 0 (the log's times are since then)
+  Histogram fix_delay{0, 100'000, 5'000};  // a network fix's arrival → the cycle that fused it
 };
 
 /// Code the caller runs with the node.

@@ -21,6 +21,7 @@ some of them):
     bench_path_flood_N.json          tools/path_flood.py --points N --json
     bench_trajectory_flood_N.json    tools/path_flood.py --command set_trajectory --points N --json
     bench_board.json                 tools/board_bench.py --json
+    bench_pose_flood.json            tools/pose_flood.py --json
     bench_tune.txt                   diffctl tune --scenario output (text)
 
 and writes ROOT/bench/results.json (or --out) with `machine`, `compiler`,
@@ -147,6 +148,8 @@ def collect_gbench(path, figs):
             vals = [e[key] * s for e, s in zip(entries, scales) if is_number(e.get(key))]
             if vals:
                 target = 500.0 if run.startswith("BM_ControlCycle") else None  # docs/dynamics.md
+                if run.startswith("BM_SslDatagramDecodeAndFuse"):
+                    target = 5000.0  # decode + fuse a datagram (docs/pose-sources.md)
                 figs.add(f"{prefix}.{short}", sum(vals) / len(vals), "ns", "lower", "gbench", target)
         for key, unit in (("items_per_second", "1/s"), ("bytes_per_second", "B/s")):
             v = avg(key)
@@ -356,6 +359,23 @@ def collect_path_flood(path, figs):
     figs.used(path, os.path.dirname(path))
 
 
+def collect_pose_flood(path, figs):
+    d = load_json(path)
+    if not isinstance(d, dict) or not isinstance(d.get("control"), dict):
+        raise InputError(f"{path}: not tools/pose_flood.py --json output (no control)")
+    g = "pose_flood"
+    c = d["control"]
+    figs.add("pose_flood.datagrams_per_s", d.get("sent", 0) / max(d.get("seconds", 1), 1e-9), "1/s", "higher", g)
+    for key in ("exec_p99_us", "exec_max_us"):
+        figs.add(f"pose_flood.control.{key}", c.get(key), "us", "lower", g)
+    figs.add("pose_flood.control.overruns", c.get("overruns"), "", "lower", g, 0)
+    ps = d.get("pose_source") if isinstance(d.get("pose_source"), dict) else {}
+    for key in ("datagrams", "fixes"):
+        if is_number(ps.get(key)):
+            figs.add(f"pose_flood.{key}", ps[key], "", "higher", g)
+    figs.used(path, os.path.dirname(path))
+
+
 def collect_board(path, figs):
     d = load_json(path)
     if not isinstance(d, dict) or not all(isinstance(d.get(k), dict)
@@ -474,6 +494,7 @@ def collect(out_dir):
                       ("bench_path_flood_216.json", collect_path_flood),
                       ("bench_path_flood_20000.json", collect_path_flood),
                       ("bench_trajectory_flood_1000.json", collect_path_flood),
+                      ("bench_pose_flood.json", collect_pose_flood),
                       ("bench_board.json", collect_board)):
         path = os.path.join(out_dir, fname)
         if os.path.exists(path):

@@ -86,7 +86,7 @@ TEST(ConfigLoader, UnknownKeyAtEachLevel) {
       ConfigErrorOf("field: {}\nplnner:\n  speed: 1\n"),
       AllOf(StartsWith("profiles/a.yaml:2: unknown key 'plnner' (known sections of a config: "
                        "robot, motor, encoder, limits, controller, planner,"),
-            HasSubstr("field, board)")));
+            HasSubstr("field, board, pose_source)")));
   EXPECT_THAT(
       ConfigErrorOf("runtime:\n  priorities:\n    contrl: 80\n"),
       AllOf(StartsWith("profiles/a.yaml:3: unknown key 'runtime.priorities.contrl'"),
@@ -432,6 +432,40 @@ TEST(ConfigLoader, KeysOfTheOtherGainModeWarn) {
   EXPECT_EQ(ConfigErrorOf("controller: {damping: 0}\n"),
             "profiles/a.yaml:1: controller.damping: out of range (got 0; allowed: auto, or 0 < "
             "damping <= 10)");
+}
+
+}  // namespace
+}  // namespace diffctl
+
+namespace diffctl {
+namespace {
+
+TEST(ConfigLoader, PoseSourceKeys) {
+  const Params p = LoadConfigText(
+      "pose_source:\n  type: ssl_vision\n  team: blue\n  robot_id: 7\n  cameras: [0, 3]\n"
+      "  min_confidence: 0.8\n  listen: 224.5.23.2:10006\n  interface: 192.168.1.20\n",
+      "profiles/a.yaml");
+  EXPECT_EQ(p.pose_source.type, PoseSourceType::kSslVision);
+  EXPECT_EQ(p.pose_source.team, SslTeam::kBlue);
+  EXPECT_EQ(p.pose_source.robot_id, 7);
+  EXPECT_EQ(p.pose_source.cameras, (std::vector<int>{0, 3}));
+  EXPECT_EQ(p.pose_source.listen, "224.5.23.2:10006");  // the league's group: valid, never joined here
+  const Params q = LoadConfigText("pose_source:\n  type: udp\n  listen: '[::1]:9000'\n  cameras: 2\n",
+                                  "profiles/a.yaml");
+  EXPECT_EQ(q.pose_source.cameras, (std::vector<int>{2}));
+  EXPECT_EQ(ConfigErrorOf("pose_source:\n  type: udp\n  listen: localhost:10010\n"),
+            "profiles/a.yaml:3: pose_source.listen: not a numeric IPv4 address (names are not "
+            "looked up) (got localhost:10010; allowed: address:port with a numeric address, e.g. "
+            "127.0.0.1:10010 or [::1]:10010)");
+  EXPECT_THAT(ConfigErrorOf("pose_source:\n  type: udp\n  listen: 127.0.0.1:0\n"),
+              HasSubstr("the port must be a number from 1 to 65535"));
+  EXPECT_THAT(ConfigErrorOf("pose_source:\n  type: ssl_vision\n  interface: eth0\n"),
+              HasSubstr("pose_source.interface: not a numeric IPv4 address"));
+  EXPECT_THAT(ConfigErrorOf("pose_source:\n  cameras: [1, 64]\n"),
+              HasSubstr("pose_source.cameras[1]"));
+  EXPECT_THAT(ConfigErrorOf("pose_source:\n  cameras: {a: 1}\n"),
+              HasSubstr("expected a list of integers"));
+  EXPECT_THAT(ConfigErrorOf("pose_source:\n  type: camera\n"), HasSubstr("unknown choice"));
 }
 
 }  // namespace

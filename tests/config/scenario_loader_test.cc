@@ -96,7 +96,7 @@ TEST(ScenarioLoader, UnknownTopKey) {
       ScenarioErrorOf("duration: 5\nplnat: {}\n"),
       AllOf(StartsWith("scenarios/x.yaml:2: unknown key 'plnat' (known top-level keys: duration, "
                        "seed, config, robot, motor,"),
-            HasSubstr("field, board, plant, vision, commands, events)")));
+            HasSubstr("field, board, pose_source, plant, vision, commands, events)")));
   EXPECT_THAT(
       ScenarioErrorOf("plant:\n  mass: 1\n"),
       StartsWith("scenarios/x.yaml:2: unknown key 'plant.mass' (known keys of plant: model, "

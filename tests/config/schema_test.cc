@@ -57,7 +57,7 @@ TEST(Schema, SectionsAreInTheDocumentedOrder) {
   const std::vector<std::string_view> config = {"robot",      "motor",   "encoder",    "limits",
                                                 "controller", "planner", "supervisor", "ekf",
                                                 "runtime",    "server",  "field",
-                                                "board"};
+                                                "board", "pose_source"};
   EXPECT_EQ(SectionNames(KeyScope::kConfig), config);
   EXPECT_EQ(SectionNames(KeyScope::kScenario), (std::vector<std::string_view>{"plant", "vision"}));
 }
@@ -72,6 +72,10 @@ ConfigValue OtherValue(const KeySpec& key, const ConfigValue& now) {
       return other;
     case KeyType::kString:
       other.text = now.text + "/dev/x";
+      return other;
+    case KeyType::kIntegerList:
+      other.numbers = now.numbers;
+      other.numbers.push_back(other.numbers.empty() ? 1.0 : 0.0);
       return other;
     case KeyType::kEnum:
       other.numbers = {std::fmod(now.numbers[0] + 1.0, static_cast<double>(v.choices.size()))};

@@ -293,5 +293,15 @@ TEST(WrapAngleTest, OneUlpBelowPiStaysInRange) {
   EXPECT_EQ(WrapAngle(w), w);
 }
 
+// A huge angle (a sender's garbage orientation: 1.26e17 rad gave −16 before)
+// still lands in [−π, π).
+TEST(WrapAngleTest, HugeAnglesStayInRange) {
+  for (const double a : {1.26e17, -3.3e16, 1e300, -1e300, 4.5e15, std::ldexp(1.0, 60)}) {
+    const double w = WrapAngle(a);
+    EXPECT_GE(w, -kPi) << a;
+    EXPECT_LT(w, kPi) << a;
+  }
+}
+
 }  // namespace
 }  // namespace diffctl
