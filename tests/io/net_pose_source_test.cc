@@ -8,7 +8,9 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
+#include <memory>
 #include <cmath>
 #include <random>
 #include <string>
@@ -17,8 +19,12 @@
 
 #include <gtest/gtest.h>
 
+#include "config/scenario.h"
 #include "io/ssl_vision.h"
 #include "io/udp_pose.h"
+#include "runtime/realtime_node.h"
+#include "runtime/sim_robot.h"
+#include "tests/core/alloc_guard.h"
 
 namespace diffctl {
 namespace {
@@ -211,6 +217,62 @@ TEST(NetPoseSourceTest, ReceivesOnLoopback) {
   ASSERT_TRUE(src.ReadHealth(&h));
   EXPECT_GE(h.fixes, 1);
   EXPECT_STREQ(h.type.data(), "udp");
+}
+
+// The real-time node with the receiver as its pose source, while a sender
+// thread streams fixes of the idle robot where it stands: the fixes reach the
+// filter, and the control task (which polls the ring and reads the health
+// every cycle) allocates nothing from cycle 20 to cycle 60.
+TEST(NetPoseSourceTest, TheNodeFusesStreamedFixesWithoutAllocating) {
+  Scenario s = LoadScenarioText("config: profiles/r0.yaml\n", "poses.yaml", DIFFCTL_SOURCE_DIR);
+  s.params.pose_source.type = PoseSourceType::kUdp;
+  s.params.pose_source.listen = "127.0.0.1:0";
+  NetPoseSourceOptions o;
+  o.source = s.params.pose_source;
+  o.field = s.params.field;
+  NetPoseSource poses(o);
+  MonotonicClock clock;
+  SimRobot robot(s, &clock);
+  std::unique_ptr<test::AllocationGuard> guard;  // made and read on the control thread
+  std::atomic<int> allocations{-1};
+  std::atomic<bool> stop{false}, sending{true};
+  std::thread sender;
+  NodeHooks hooks;
+  hooks.after_cycle = [&](std::int64_t n) {
+    if (n == 20) guard = std::make_unique<test::AllocationGuard>();
+    if (n == 60 && guard) allocations.store(guard->count_this_thread());
+  };
+  hooks.on_started = [&](NodePort&) {
+    sender = std::thread([&] {
+      const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+      sockaddr_in to{};
+      to.sin_family = AF_INET;
+      to.sin_port = htons(poses.endpoint().port);
+      inet_pton(AF_INET, "127.0.0.1", &to.sin_addr);
+      while (sending.load()) {
+        timespec ts{};
+        clock_gettime(CLOCK_MONOTONIC, &ts);
+        const double t = static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec) - 0.005;
+        const std::string line = EncodeUdpPose(t, {0.0, 0.0, 0.0}, NAN, NAN, -1, t + 0.001);
+        sendto(fd, line.data(), line.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+      close(fd);
+    });
+  };
+  const NodeSummary sum = RunRealtimeNode(s, NodeParts{robot, poses, &robot}, 1.2, nullptr, stop, {}, &hooks);
+  sending.store(false);
+  sender.join();
+  EXPECT_GE(sum.cycles, 61);
+  EXPECT_EQ(allocations.load(), 0);
+  ASSERT_TRUE(sum.has_poses);
+  EXPECT_GT(sum.poses.fixes, 50);  // ~200 sent in 1.2 s; the first may come before the start
+  EXPECT_GT(sum.fix_delay.count(), 50);
+  // Only those captured before the control task's first cycle (it starts on
+  // the next 0.1 s after a 0.1 s margin: up to 0.2 s, 40 fixes) are too old.
+  EXPECT_LE(sum.poses.too_old, 40);
+  EXPECT_EQ(sum.poses.from_future, 0);
+  EXPECT_STREQ(sum.poses.type.data(), "udp");
 }
 
 TEST(NetPoseSourceTest, RefusesABadListenAddress) {
