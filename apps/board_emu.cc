@@ -1,6 +1,7 @@
 #include "apps/board_emu.h"
 
 #include <fcntl.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <termios.h>
 #include <unistd.h>
@@ -23,6 +24,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "apps/camera.h"
 #include "apps/output_path.h"
 #include "config/scenario.h"
 #include "io/summary_json.h"
@@ -266,6 +268,48 @@ std::uint64_t WriteHost(int fd, BoardEmulator* emu) {
   return lost;
 }
 
+// --truth: the true pose, one UDP datagram every 1 ms of the loop (at most one
+// a turn), {"t": CLOCK_MONOTONIC of the step's end [s], "x", "y", "h"}. The
+// send never blocks: a datagram the socket does not take is counted, and the
+// board's loop goes on. Formatted into a buffer of its own: no allocation in
+// the loop.
+class TruthSender {
+ public:
+  explicit TruthSender(const std::string& address)
+      : to_(ParseUdpAddress(address, "--truth", false)) {
+    RefuseMulticast(to_, "--truth", "board-emu sends the truth unicast only");
+    fd_ = OpenUdpSocket(to_.family);
+  }
+  ~TruthSender() {
+    if (fd_ >= 0) close(fd_);
+  }
+  TruthSender(const TruthSender&) = delete;
+  TruthSender& operator=(const TruthSender&) = delete;
+
+  void Send(double t_s, const Pose2& p) {
+    std::array<char, 160> buf{};
+    const auto r = fmt::format_to_n(buf.data(), buf.size(),
+                                    "{{\"t\": {:.9f}, \"x\": {}, \"y\": {}, \"h\": {}}}", t_s,
+                                    p.x, p.y, p.h);
+    const std::size_t n = std::min(r.size, buf.size());
+    const ssize_t w = sendto(fd_, buf.data(), n, MSG_DONTWAIT,
+                             reinterpret_cast<const sockaddr*>(&to_.addr), to_.len);
+    if (w == static_cast<ssize_t>(n)) {
+      ++sent_;
+    } else {
+      ++errors_;
+    }
+  }
+  std::uint64_t sent() const { return sent_; }
+  std::uint64_t errors() const { return errors_; }
+  const std::string& address() const { return to_.text; }
+
+ private:
+  UdpAddress to_;
+  int fd_ = -1;
+  std::uint64_t sent_ = 0, errors_ = 0;
+};
+
 // Combinations of options that the parser cannot check one by one.
 void CheckCombinations(const BoardEmuOptions& o) {
   if (!o.config_path.empty() && !o.script_path.empty()) {
@@ -321,12 +365,13 @@ struct LoopResult {
 // by the whole steps due since the start, so a late wake-up is caught up,
 // not lost. *port is the plugged-in port, null while unplugged.
 void RunLoop(const BoardEmuOptions& o, double rate_hz, BoardEmulator* emu,
-             std::unique_ptr<Port>* port, LoopResult* result) {
+             std::unique_ptr<Port>* port, TruthSender* truth, LoopResult* result) {
   const double unplug_for_s = o.unplug_for_s >= 0.0 ? o.unplug_for_s : 1.0;
   const double step_s = 1.0 / rate_hz;
   const auto step_ns = static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
+  const std::int64_t truth_period_ns = 1'000'000;
   const std::int64_t t0 = NowNs();
-  std::int64_t next = t0, steps_done = 0;
+  std::int64_t next = t0, steps_done = 0, next_truth = t0;
   bool unplug_done = false;
   double replug_at_s = 0.0;
   LoopResult& r = *result;
@@ -354,6 +399,13 @@ void RunLoop(const BoardEmuOptions& o, double rate_hz, BoardEmulator* emu,
       emu->Advance(static_cast<double>(due - steps_done) * step_s);
       steps_done = due;
     }
+    if (truth != nullptr && now >= next_truth) {
+      // The step's end on the monotonic clock: the loop's start plus the
+      // simulated time, which follows it step by step.
+      truth->Send(static_cast<double>(t0) * 1e-9 + emu->time_s(), emu->pose());
+      next_truth += truth_period_ns;
+      if (next_truth <= now) next_truth = now + truth_period_ns;  // far behind: on from now
+    }
     if (*port) r.bytes_lost += WriteHost((*port)->pty.master(), emu);
     next += step_ns;
     if (next <= now) next = now + step_ns;  // far behind: on from now
@@ -362,7 +414,8 @@ void RunLoop(const BoardEmuOptions& o, double rate_hz, BoardEmulator* emu,
 }
 
 // --json: the counters of the summary line, and the DUTY gaps [ms].
-void WriteJson(const std::string& path, const LoopResult& r, const BoardEmulator& emu) {
+void WriteJson(const std::string& path, const LoopResult& r, const BoardEmulator& emu,
+               const TruthSender* truth) {
   const BoardCounters& c = emu.counters();
   const Pose2& p = emu.pose();
   nlohmann::ordered_json j;
@@ -379,6 +432,8 @@ void WriteJson(const std::string& path, const LoopResult& r, const BoardEmulator
   j["bytes_corrupted"] = c.bytes_corrupted;
   j["final_pose"] = {p.x, p.y, p.h};
   j["duty_gap_ms"] = r.duty_gaps.Json();
+  j["truth_sent"] = truth != nullptr ? truth->sent() : 0;
+  j["truth_send_errors"] = truth != nullptr ? truth->errors() : 0;
   WriteSummaryFile(path, j);
 }
 
@@ -389,6 +444,8 @@ int RunBoardEmu(const BoardEmuOptions& o) {
   const Scenario scenario = LoadRobot(o);
   for (const std::string& w : scenario.warnings) fmt::print(stderr, "diffctl: note: {}\n", w);
   BoardEmulator emu(scenario, EmulatorOptionsOf(o));
+  std::unique_ptr<TruthSender> truth;
+  if (!o.truth.empty()) truth = std::make_unique<TruthSender>(o.truth);
   if (!o.json_path.empty()) MakeParentFolders(o.json_path, "summary");  // before the run
   const double expect_period_s =
       o.expect_period_s > 0.0 ? o.expect_period_s : scenario.params.controller.period_s;
@@ -398,11 +455,12 @@ int RunBoardEmu(const BoardEmuOptions& o) {
     fmt::print(stderr, "diffctl: a motor board on {}{}{} (Ctrl-C stops)\n", port->pty.path(),
                o.link_path.empty() ? "" : fmt::format(", linked as {}", o.link_path),
                o.duration_s > 0.0 ? fmt::format(" for {} s", o.duration_s) : "");
+    if (truth) fmt::print(stderr, "diffctl: the true pose to {} every 1 ms\n", truth->address());
   }
   LoopResult r(expect_period_s);
-  RunLoop(o, scenario.params.runtime.physics_rate_hz, &emu, &port, &r);
+  RunLoop(o, scenario.params.runtime.physics_rate_hz, &emu, &port, truth.get(), &r);
   port.reset();  // the link removed before the summary
-  if (!o.json_path.empty()) WriteJson(o.json_path, r, emu);
+  if (!o.json_path.empty()) WriteJson(o.json_path, r, emu, truth.get());
 
   if (!o.quiet) {
     const BoardCounters& c = emu.counters();
@@ -411,6 +469,10 @@ int RunBoardEmu(const BoardEmuOptions& o) {
     if (c.bytes_dropped + c.bytes_corrupted > 0) {
       faults = fmt::format(", {} bytes dropped and {} corrupted by injection", c.bytes_dropped,
                            c.bytes_corrupted);
+    }
+    if (truth) {
+      faults += fmt::format(", {} truth datagrams sent ({} send errors)", truth->sent(),
+                            truth->errors());
     }
     fmt::print(stderr,
                "diffctl board-emu: {:.2f} s, {} frames received ({} DUTY, {} STOP), {} rx errors, {} STATEs sent, {} "

@@ -4,7 +4,9 @@
 // whose path it prints first, so that a host opens it as it would the serial
 // port of a real board. Faults: lost and corrupted bytes, a frozen encoder, a
 // board reset, and the cable pulled out and plugged back in. It also times the
-// host: the gaps between the DUTY frames as they arrive (--json).
+// host: the gaps between the DUTY frames as they arrive (--json). With --truth
+// it sends the true pose on UDP every millisecond, for `diffctl camera`
+// (apps/camera.h) to see.
 #pragma once
 
 #include <cstdint>
@@ -33,6 +35,7 @@ struct BoardEmuOptions {
   std::string json_path;               // the JSON summary at the end; empty: none
   double expect_period_s = 0.0;        // the host's DUTY period; 0: the config's controller.period
   double rate_hz = 5000.0;             // the board's loop: runtime.physics_rate of the emulated robot
+  std::string truth;                   // ADDR:PORT to send the true pose to every 1 ms; empty: none
   bool quiet = false;
 };
 

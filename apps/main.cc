@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/board_emu.h"
+#include "apps/camera.h"
 #include "apps/replay.h"
 #include "apps/report.h"
 #include "apps/rt_bench.h"
@@ -54,6 +55,7 @@ struct Options {
   diffctl::ReportCliOptions report;
   diffctl::ReplayOptions replay;
   diffctl::BoardEmuOptions board_emu;
+  diffctl::CameraOptions camera;
   CheckOptions check;
 };
 
@@ -67,6 +69,7 @@ struct Subcommands {
   CLI::App* report;
   CLI::App* replay;
   CLI::App* board_emu;
+  CLI::App* camera;
   CLI::App* check;
 };
 
@@ -332,8 +335,76 @@ CLI::App* AddBoardEmu(CLI::App& app, diffctl::BoardEmuOptions* o) {
                   "counts this often, so a DUTY acts within one turn of its arrival (default 5000; "
                   "it is runtime.physics_rate of the emulated robot)")
       ->check(CLI::Range(100.0, 20000.0));
+  emu->add_option("--truth", o->truth,
+                  "Send the true pose to ADDR:PORT (unicast, e.g. 127.0.0.1:10020, where `diffctl "
+                  "camera` listens) every 1 ms of the loop: one UDP datagram {\"t\": CLOCK_MONOTONIC "
+                  "[s] of the physics step's end, \"x\": m, \"y\": m, \"h\": rad}; a multicast "
+                  "address is refused")
+      ->type_name("ADDR:PORT");
   emu->add_flag("-q,--quiet", o->quiet, "No status lines nor summary (the path is still printed)");
   return emu;
+}
+
+CLI::App* AddCamera(CLI::App& app, diffctl::CameraOptions* o) {
+  CLI::App* cam = app.add_subcommand(
+      "camera",
+      "An overhead camera in real time (docs/camera.md): receives the true pose from `diffctl "
+      "board-emu --truth` and sends what a camera sees, with the config's vision noise, rate, "
+      "latency and drops, as SSL-Vision packets or UDP JSON, unicast. Prints 'diffctl camera: "
+      "sending FORMAT to ADDR (truth from ADDR)' first; Ctrl-C stops.");
+  cam->add_option("--truth-listen", o->truth_listen,
+                  "Receive the truth datagrams on ADDR:PORT (default 127.0.0.1:10020; port 0: any "
+                  "free port, printed on the first line)")
+      ->type_name("ADDR:PORT");
+  cam->add_option("--truth-log", o->truth_log_path,
+                  "Write every truth datagram to FILE (CSV: t_monotonic, x, y, h), creating its folder")
+      ->type_name("FILE");
+  cam->add_option("--config", o->config_path,
+                  "Robot config: its field (the cameras' strips, where others are parked) and "
+                  "pose_source (our team and id; default: the built-in defaults)")
+      ->check(CLI::ExistingFile);
+  cam->add_option("--script", o->script_path,
+                  "Use this scenario's vision section, seed and config")
+      ->check(CLI::ExistingFile);
+  cam->add_option("--set", o->overrides,
+                  "Override a key, SECTION.KEY=VALUE (as for sim), e.g. --set vision.latency_s=0.02");
+  cam->add_option("--format", o->format,
+                  "ssl_vision (SSL_WrapperPacket with a detection frame, default) or udp (one JSON "
+                  "pose a datagram, docs/pose-sources.md)")
+      ->check(CLI::IsMember({"ssl_vision", "udp"}));
+  cam->add_option("--to", o->to,
+                  "Send to ADDR:PORT, unicast (default 127.0.0.1:10006 for ssl_vision, "
+                  "127.0.0.1:10010 for udp); a multicast address is refused")
+      ->type_name("ADDR:PORT");
+  cam->add_option("--team", o->team,
+                  "Our robot's team, yellow or blue (default: the config's pose_source.team)")
+      ->check(CLI::IsMember({"yellow", "blue"}));
+  cam->add_option("--id", o->id, "Our robot's id (default: the config's pose_source.robot_id)")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{0xFFFFFFFF}));
+  cam->add_option("--clock-offset", o->clock_offset_s,
+                  "The camera's clock is CLOCK_MONOTONIC + S [s]: t_capture and t_sent are "
+                  "written in it (default 0)")
+      ->check(CLI::Range(-1e6, 1e6));
+  cam->add_option("--others", o->others,
+                  "N more robots of each team, parked at seeded random places on the field, with "
+                  "ids other than ours, in every frame with noise (ssl_vision; default 0)")
+      ->check(CLI::Range(0, 50));
+  cam->add_option("--cameras", o->cameras,
+                  "Split the field into N equal strips along x, one camera each, each seeing 0.3 m "
+                  "beyond its strip on both sides; a robot in an overlap is in both cameras' "
+                  "packets (ssl_vision; default 1)")
+      ->check(CLI::Range(1, 16));
+  cam->add_option("--confidence", o->confidence,
+                  "The confidence of our robot's detections (default 0.95; the others: 0.9)")
+      ->check(CLI::Range(0.0, 1.0));
+  cam->add_option("--duration", o->duration_s, "Stop after S seconds (default: Ctrl-C)")
+      ->check(CLI::Range(0.0, 1e7));
+  cam->add_option("--json", o->json_path,
+                  "At the end, write a JSON summary: frames, datagrams sent, dropped, send errors, "
+                  "truth datagrams received and the last truth")
+      ->type_name("FILE");
+  cam->add_flag("-q,--quiet", o->quiet, "No status lines nor summary (the first line is still printed)");
+  return cam;
 }
 
 CLI::App* AddCheck(CLI::App& app, CheckOptions* o) {
@@ -351,7 +422,7 @@ Subcommands AddSubcommands(CLI::App& app, Options* o) {
           AddRun(app, &o->run),       AddRtBench(app, &o->rt_bench, &o->no_mlock),
           AddSend(app, &o->send),     AddReport(app, &o->report),
           AddReplay(app, &o->replay), AddBoardEmu(app, &o->board_emu),
-          AddCheck(app, &o->check)};
+          AddCamera(app, &o->camera), AddCheck(app, &o->check)};
 }
 
 int RunCheck(const CheckOptions& o) {
@@ -379,6 +450,7 @@ int Dispatch(const Subcommands& sub, Options& o) {
     if (sub.report->parsed()) return diffctl::RunReport(o.report);
     if (sub.replay->parsed()) return diffctl::RunReplay(o.replay);
     if (sub.board_emu->parsed()) return diffctl::RunBoardEmu(o.board_emu);
+    if (sub.camera->parsed()) return diffctl::RunCamera(o.camera);
     if (sub.check->parsed()) return RunCheck(o.check);
   } catch (const std::exception& e) {
     fmt::print(stderr, "diffctl: error: {}\n", e.what());

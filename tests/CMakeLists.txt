@@ -33,3 +33,13 @@ set_tests_properties(BoardEmulatorPtyTest PROPERTIES TIMEOUT 30)
 add_test(NAME BoardRunTest COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/board_run_test.py
                                    $<TARGET_FILE:diffctl>)
 set_tests_properties(BoardRunTest PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+# `diffctl camera` on loopback (tests/apps/camera_test.py): the test sends the truth and reads
+# the camera's udp and ssl_vision datagrams; ~5 s of real time.
+add_test(NAME CameraTest COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/camera_test.py
+                                 $<TARGET_FILE:diffctl>)
+set_tests_properties(CameraTest PROPERTIES TIMEOUT 40)
+# board-emu --truth -> camera -> run --board with pose_source ssl_vision, then odometry only
+# (tests/apps/pose_e2e_test.py): 2 runs, ~30 s of real time.
+add_test(NAME PoseEndToEndTest COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/pose_e2e_test.py
+                                       $<TARGET_FILE:diffctl>)
+set_tests_properties(PoseEndToEndTest PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
