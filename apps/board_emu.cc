@@ -1,6 +1,7 @@
 #include "apps/board_emu.h"
 
 #include <fcntl.h>
+#include <sched.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <termios.h>
@@ -458,6 +459,16 @@ int RunBoardEmu(const BoardEmuOptions& o) {
     if (truth) fmt::print(stderr, "diffctl: the true pose to {} every 1 ms\n", truth->address());
   }
   LoopResult r(expect_period_s);
+  if (o.priority > 0) {
+    // A board is its own computer: its loop must not wait behind the host's
+    // other work on a shared machine, or its stalls would read as the host's.
+    sched_param sp{};
+    sp.sched_priority = o.priority;
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0 && !o.quiet) {
+      fmt::print(stderr, "diffctl: note: board-emu runs with the normal scheduler ({}): its "
+                         "timing includes this machine's other work\n", std::strerror(errno));
+    }
+  }
   RunLoop(o, scenario.params.runtime.physics_rate_hz, &emu, &port, truth.get(), &r);
   port.reset();  // the link removed before the summary
   if (!o.json_path.empty()) WriteJson(o.json_path, r, emu, truth.get());

@@ -281,9 +281,8 @@ Scenario LoadCameraScenario(const CameraOptions& o) {
 
 // Our robot: the options, else the config's pose_source, else yellow 0.
 void OurRobot(const CameraOptions& o, const Scenario& s, bool* yellow, std::uint32_t* id) {
-  (void)s;
-  *yellow = true;
-  *id = 0;
+  *yellow = s.params.pose_source.team == SslTeam::kYellow;
+  *id = static_cast<std::uint32_t>(std::max(0, s.params.pose_source.robot_id));
   if (!o.team.empty()) *yellow = o.team == "yellow";
   if (o.id >= 0) *id = static_cast<std::uint32_t>(o.id);
 }
