@@ -407,7 +407,7 @@ class CameraRun {
       }
       for (; k * period_ns - offset_ns <= now; ++k) pending.push_back(k);
       while (!pending.empty() && pending.front() * period_ns - offset_ns + latency_ns <= now) {
-        Frame(pending.front() * period_ns, offset_ns);
+        Frame(pending.front() * period_ns, latency_ns, offset_ns);
         pending.pop_front();
         now = NowNs();
       }
@@ -455,10 +455,6 @@ class CameraRun {
   }
   bool Drop() { return vision_.drop_probability > 0.0 && uniform_(rng_) < vision_.drop_probability; }
 
-  double CameraNow(std::int64_t offset_ns) const {
-    return static_cast<double>(NowNs() + offset_ns) * 1e-9;
-  }
-
   void Send(std::span<const std::uint8_t> bytes) {
     const ssize_t n = sendto(out_->get(), bytes.data(), bytes.size(), 0,
                              reinterpret_cast<const sockaddr*>(&to_.addr), to_.len);
@@ -470,7 +466,10 @@ class CameraRun {
   }
 
   // The frame captured at tc_ns (camera clock): what each camera sees then.
-  void Frame(std::int64_t tc_ns, std::int64_t offset_ns) {
+  // Its t_sent is the instant it is due, tc + latency: a late wake-up of this
+  // loop is then part of the delay on the way, as a network's would be, and
+  // t_sent − t_capture is the configured latency exactly.
+  void Frame(std::int64_t tc_ns, std::int64_t latency_ns, std::int64_t offset_ns) {
     const double tc_mono = static_cast<double>(tc_ns - offset_ns) * 1e-9;
     if (truth_.empty() || tc_mono < truth_.first_t()) {
       ++c_.frames_without_truth;
@@ -484,6 +483,7 @@ class CameraRun {
     ++c_.frames;
     const Pose2 ours = truth_.At(tc_mono);
     const double tc = static_cast<double>(tc_ns) * 1e-9;
+    const double t_sent = static_cast<double>(tc_ns + latency_ns) * 1e-9;
     if (udp_) {
       const Pose2 seen = Noisy(ours);
       if (Drop()) {
@@ -493,7 +493,7 @@ class CameraRun {
       const double sxy = vision_.sigma_xy_m > 0.0 ? vision_.sigma_xy_m : NAN;
       const double sh = vision_.sigma_h_rad > 0.0 ? vision_.sigma_h_rad : NAN;
       const std::string text =
-          EncodeUdpPose(tc, seen, sxy, sh, static_cast<std::int64_t>(our_id_), CameraNow(offset_ns));
+          EncodeUdpPose(tc, seen, sxy, sh, static_cast<std::int64_t>(our_id_), t_sent);
       Send({reinterpret_cast<const std::uint8_t*>(text.data()), text.size()});
       return;
     }
@@ -515,7 +515,7 @@ class CameraRun {
         continue;
       }
       const std::vector<std::uint8_t> bytes = EncodeSslDetection(
-          static_cast<std::uint32_t>(cam), frame_number, tc, CameraNow(offset_ns), yellow, blue);
+          static_cast<std::uint32_t>(cam), frame_number, tc, t_sent, yellow, blue);
       Send(bytes);
     }
   }

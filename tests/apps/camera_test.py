@@ -182,12 +182,15 @@ with tempfile.TemporaryDirectory() as tmp:
     off_grid = max((abs(t * RATE - round(t * RATE)) for t in ts), default=1.0)
     check("captures are on the camera's 1/rate grid", off_grid < 1e-4, f"{off_grid:.2e} periods off")
     lat = [p["t_sent"] - p["t"] for p, _ in poses]
-    check(f"latency t_sent - t = {LATENCY} s", lat and all(LATENCY - 1e-6 <= v < LATENCY + 0.01 for v in lat)
-          and statistics.median(lat) < LATENCY + 0.003, f"{min(lat, default=0):.4f} .. {max(lat, default=0):.4f} s")
-    # Our clock − the camera's, by the quickest datagram: −offset plus a small delay.
-    delay = min((t_arr - (p["t_sent"] - OFFSET) for p, t_arr in poses), default=1.0)
-    check(f"t and t_sent are in the camera's clock (CLOCK_MONOTONIC + {OFFSET})", 0.0 <= delay < 0.005,
-          f"arrival − (t_sent − offset) at least {delay * 1e3:.2f} ms")
+    check(f"latency t_sent - t = {LATENCY} s", lat and all(abs(v - LATENCY) < 1e-6 for v in lat),
+          f"{min(lat, default=0):.6f} .. {max(lat, default=0):.6f} s")
+    # Our clock − the camera's, by the quickest datagram: −offset plus a small delay;
+    # none arrives before its t_sent (mapped to our clock).
+    delays = sorted(t_arr - (p["t_sent"] - OFFSET) for p, t_arr in poses)
+    check(f"t and t_sent are in the camera's clock (CLOCK_MONOTONIC + {OFFSET}), sent at t + latency",
+          delays and 0.0 <= delays[0] < 0.005 and delays[len(delays) // 2] < 0.01,
+          f"arrival − (t_sent − offset): min {delays[0] * 1e3:.2f} ms, median "
+          f"{delays[len(delays) // 2] * 1e3:.2f} ms" if delays else "none")
     ex = [p["x"] - truth.x_at(p["t"] - OFFSET) for p, _ in poses]
     ey = [p["y"] - 0.2 for p, _ in poses]
     n = len(ex)

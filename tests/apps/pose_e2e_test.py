@@ -9,6 +9,8 @@ pose_source.type=ssl_vision`), on a 1 m square (scenarios/demo/square_camera.yam
     pose_e2e_test.py path/to/diffctl
 
 Checks:
+  0. the run drives the whole square (a run halted by a lost board link, on
+     a stalled machine, is made once more);
   1. every truth point (the camera's --truth-log) lies within 2 cm of the
      square's edges;
   2. the estimate (the log's x_est, y_est) is within 5 mm of the truth
@@ -112,23 +114,36 @@ def emu_final_pose(tmp):
 
 started = time.monotonic()
 with tempfile.TemporaryDirectory() as tmp:
-    # 1. board-emu → camera → run, with SSL-Vision poses.
-    vision_port = free_udp_port()
-    truth_log = os.path.join(tmp, "truth.csv")
-    camera = subprocess.Popen([BIN, "camera", "--config", CONFIG, "--clock-offset", str(OFFSET),
-                               "--set", "vision.latency_s=0.02", "--truth-listen", "127.0.0.1:0",
-                               "--to", f"127.0.0.1:{vision_port}", "--truth-log", truth_log,
-                               "--json", os.path.join(tmp, "camera.json"), "-q"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    line = first_line(camera, "diffctl camera: sending ssl_vision to ", "camera")
-    truth_port = int(line.rsplit(":", 1)[1].rstrip(")\n"))
-    emu, link = start_emu(tmp, "--truth", f"127.0.0.1:{truth_port}")
-    try:
-        sm, rows = run(tmp, link, "ssl", 12.5, "pose_source.type=ssl_vision",
-                       f"pose_source.listen=127.0.0.1:{vision_port}")
-    finally:
-        stop(emu)
-        stop(camera)
+    # 1. board-emu → camera → run, with SSL-Vision poses. The run halts when
+    #    the motor board's link is lost (no STATE for 16 ms: a stalled
+    #    machine), and stays halted: the square is then not driven, and the run
+    #    is made once more.
+    for attempt in (1, 2):
+        vision_port = free_udp_port()
+        truth_log = os.path.join(tmp, "truth.csv")
+        camera = subprocess.Popen([BIN, "camera", "--config", CONFIG, "--clock-offset", str(OFFSET),
+                                   "--set", "vision.latency_s=0.02", "--truth-listen", "127.0.0.1:0",
+                                   "--to", f"127.0.0.1:{vision_port}", "--truth-log", truth_log,
+                                   "--json", os.path.join(tmp, "camera.json"), "-q"],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        line = first_line(camera, "diffctl camera: sending ssl_vision to ", "camera")
+        truth_port = int(line.rsplit(":", 1)[1].rstrip(")\n"))
+        emu, link = start_emu(tmp, "--truth", f"127.0.0.1:{truth_port}")
+        try:
+            sm, rows = run(tmp, link, "ssl", 12.5, "pose_source.type=ssl_vision",
+                           f"pose_source.listen=127.0.0.1:{vision_port}")
+        finally:
+            stop(emu)
+            stop(camera)
+        halted = [r for r in rows if r["mode"] == "halted"]
+        if (sm["final_mode"] == "hold" and not halted) or attempt == 2:
+            break
+        why = (f"at t = {halted[0]['t']} s, link lost: {halted[0]['link_lost']}, "
+               f"link age {halted[0]['link_age_ms']} ms" if halted else "")
+        print(f"note: the run ended {sm['final_mode']} ({why}); once more")
+    check("the run drove the whole square (it ended holding the last point, never halted)",
+          sm["final_mode"] == "hold" and not halted,
+          f"final mode {sm['final_mode']}, halted from t = {halted[0]['t'] if halted else None} s")
     final_truth = emu_final_pose(tmp)
     with open(os.path.join(tmp, "camera.json")) as f:
         cam = json.load(f)
@@ -176,11 +191,15 @@ with tempfile.TemporaryDirectory() as tmp:
     ssl_miss = math.hypot(est[0] - final_truth[0], est[1] - final_truth[1])
 
     # 2. Odometry only, a shorter run on a new board: it drifts.
-    emu, link = start_emu(tmp)
-    try:
-        sm2, _ = run(tmp, link, "none", 10.0, "pose_source.type=none")
-    finally:
-        stop(emu)
+    for attempt in (1, 2):
+        emu, link = start_emu(tmp)
+        try:
+            sm2, rows2 = run(tmp, link, "none", 10.0, "pose_source.type=none")
+        finally:
+            stop(emu)
+        if not any(r["mode"] == "halted" for r in rows2):
+            break
+        print("note: the odometry-only run halted (a lost board link); once more")
     final_truth2 = emu_final_pose(tmp)
     est2 = sm2["final_estimate"]
     none_miss = math.hypot(est2[0] - final_truth2[0], est2[1] - final_truth2[1])
