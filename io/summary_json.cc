@@ -95,6 +95,7 @@ nlohmann::ordered_json PoseSourceHealthJson(const PoseSourceHealth& h) {
   j["datagrams"] = h.datagrams;
   j["fixes"] = h.fixes;
   j["geometry_packets"] = h.geometry;
+  j["held"] = h.held;  // captured after the encoders' time: fused a cycle later
   j["rejected"] = {{"malformed", h.malformed},       {"oversized", h.oversized},
                    {"no_detection", h.no_detection}, {"camera", h.camera},
                    {"wrong_robot", h.wrong_robot},   {"low_confidence", h.low_confidence},

@@ -34,6 +34,8 @@ struct PoseSourceHealth {
                flood = 0, queue_full = 0;
   // Dropped by the filter (the control task fills these in):
   std::int64_t gated = 0, too_old = 0, from_future = 0;
+  // Held for a later cycle, captured after the encoders' time (not a rejection).
+  std::int64_t held = 0;
 };
 
 class PoseSource {

@@ -197,6 +197,7 @@ class ControlTask {
   std::int64_t cycles() const { return cycles_; }
   std::int64_t from_port() const { return from_port_; }
   std::int64_t discarded() const { return discarded_; }
+  std::int64_t held() const { return held_count_; }
   double SinceStart(std::int64_t now_ns) const { return static_cast<double>(now_ns - t0_ns_) * 1e-9; }
 
   // The fixes delivered by `now_s`, the ones held back last cycle first. A
@@ -208,6 +209,7 @@ class ControlTask {
     auto place = [&](const PoseFix& f) {
       if (f.t_s > encoders_t_s && held < held_.size() && f.t_s < encoders_t_s + kMaxHold_s) {
         next_held_[held++] = f;
+        ++held_count_;
       } else {
         fixes_[nf++] = f;  // (beyond the hold: the filter counts it from the future)
         if (std::isfinite(f.arrival_s)) {
@@ -287,6 +289,7 @@ class ControlTask {
       poses_.gated = ekf.rejected;
       poses_.too_old = ekf.too_old;
       poses_.from_future = ekf.from_future;
+      poses_.held = held_count_;
     }
     NodeStatus& st = shared_->status.back();
     st.t_s = t;
@@ -351,6 +354,7 @@ class ControlTask {
   static constexpr double kMaxHold_s = 0.1;
   std::array<PoseFix, 16> held_{}, next_held_{};  // captured after the encoders' time
   std::size_t num_held_ = 0;
+  std::int64_t held_count_ = 0;
   PoseSourceHealth poses_{};
   std::array<Command, kMaxCommandsPerCycle> commands_{};
   std::array<std::int64_t, kMaxCommandsPerCycle> arrivals_{};  // 0: a script's command
@@ -568,6 +572,7 @@ NodeSummary RunRealtimeNode(const Scenario& scenario, const NodeParts& parts, do
     summary.poses.gated = cycle.ekf().counters().rejected;
     summary.poses.too_old = cycle.ekf().counters().too_old;
     summary.poses.from_future = cycle.ekf().counters().from_future;
+    summary.poses.held = control_task.held();
   }
   summary.cycles = control_task.cycles();
   summary.log_rows = log_rows;

@@ -173,18 +173,31 @@ with tempfile.TemporaryDirectory() as tmp:
         t = float(r["t"])
         if t < 2.0 or not r["x_est"]:
             continue
-        p = truth_at(zero + t)
+        # The estimate is the filter's at the counts' time, the newest STATE:
+        # link_age_ms before the row was published (at its grid time t, give or
+        # take the cycle's wake-up), not at t itself (0.5 m/s × a 2 ms old STATE = 1 mm).
+        age = float(r["link_age_ms"]) * 1e-3 if r.get("link_age_ms") else 0.0
+        p = truth_at(zero + t - age)
         if p is not None:
             errors.append((math.hypot(float(r["x_est"]) - p[0], float(r["y_est"]) - p[1]), t))
+    rmse = math.sqrt(sum(e * e for e, _ in errors) / len(errors)) if errors else math.inf
     errors.sort()
     worst = errors[-1] if errors else (math.inf, 0)
     p99 = errors[int(0.99 * (len(errors) - 1))][0] if errors else math.inf
-    check("the estimate is within 5 mm of the truth at the same instant (after 2 s)",
+    check("the estimate is within 5 mm of the truth at the counts' instant (after 2 s)",
           len(errors) > 900 and worst[0] < 0.005,
           f"{len(errors)} rows, max {worst[0] * 1e3:.2f} mm at t = {worst[1]:.2f} s, p99 {p99 * 1e3:.2f} mm")
+    check("the estimate's RMSE is within 3 mm", rmse <= 0.003, f"{rmse * 1e3:.2f} mm")
     ps = sm.get("pose_source", {})
     offset = ps.get("clock_offset_s")
     check("the run fused the camera's fixes", ps.get("fixes", 0) > 200, json.dumps(ps))
+    fd = ps.get("fuse_delay_us", {})
+    # A fix waits for the next cycle: 5 ms on average at 10 ms control. The
+    # mean, with room for a loaded machine's wake-ups (the p99 and the max are
+    # timing figures, reported, not asserted: a shared VM stalls now and then).
+    check("fixes are passed to the filter at the next cycle (mean delay within 1.5 periods)",
+          fd.get("count", 0) > 200 and fd.get("mean", math.inf) <= 15000,
+          f"mean {fd.get('mean')} us, p99 {fd.get('p99')} us, max {fd.get('max')} us, {ps.get('held')} held, {ps.get('fixes')} fixes")
     check(f"the clock offset (ours − the camera's) is within 1 ms of −{OFFSET} s",
           offset is not None and abs(offset + OFFSET) < 1e-3, f"{offset}")
     est = sm["final_estimate"]
@@ -209,7 +222,7 @@ with tempfile.TemporaryDirectory() as tmp:
           none_miss > max(0.01, 3 * ssl_miss), f"{none_miss * 1e3:.1f} mm against {ssl_miss * 1e3:.2f} mm")
     print(f"final estimate vs truth: {ssl_miss * 1e3:.2f} mm with SSL-Vision, "
           f"{none_miss * 1e3:.1f} mm on odometry only; estimate error after 2 s: max {worst[0] * 1e3:.2f} mm, "
-          f"p99 {p99 * 1e3:.2f} mm; offset {offset}; {time.monotonic() - started:.1f} s")
+          f"p99 {p99 * 1e3:.2f} mm, RMSE {rmse * 1e3:.2f} mm; offset {offset}; {time.monotonic() - started:.1f} s")
 
 print(f"{len(failures)} check(s) failed" if failures else "all checks passed")
 sys.exit(1 if failures else 0)
