@@ -212,7 +212,9 @@ class ControlTask {
         ++held_count_;
       } else {
         fixes_[nf++] = f;  // (beyond the hold: the filter counts it from the future)
-        if (std::isfinite(f.arrival_s)) {
+        // (The fixes that came before the first cycle waited for the start,
+        // not for a cycle: they are not counted.)
+        if (std::isfinite(f.arrival_s) && f.arrival_s >= 0.0) {
           shared_->fix_delay.Add(std::llround((now_s - f.arrival_s) * 1e9));
         }
       }
