@@ -1,4 +1,5 @@
 #include "apps/board_emu.h"
+#include "apps/paced_loop.h"
 
 #include <fcntl.h>
 #include <sched.h>
@@ -34,8 +35,6 @@
 namespace diffctl {
 namespace {
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnBoardEmuSignal(int) { g_stop.store(true); }
 
 std::string Errno(const char* what) { return fmt::format("{}: {}", what, std::strerror(errno)); }
 
@@ -154,33 +153,7 @@ std::unique_ptr<Port> PlugIn(const std::string& link_path) {
   return port;
 }
 
-// Ctrl-C and SIGTERM end the loop, for as long as it runs.
-struct StopOnSignals {
-  StopOnSignals() {
-    g_stop.store(false);
-    std::signal(SIGINT, OnBoardEmuSignal);
-    std::signal(SIGTERM, OnBoardEmuSignal);
-  }
-  ~StopOnSignals() {
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
-  }
-  StopOnSignals(const StopOnSignals&) = delete;
-  StopOnSignals& operator=(const StopOnSignals&) = delete;
-};
 
-std::int64_t NowNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
-}
-
-void SleepUntil(std::int64_t t_ns) {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(t_ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(t_ns % 1'000'000'000);
-  clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);  // EINTR: the loop looks again
-}
 
 // The gaps between consecutive DUTY frames from the host, each timed when the
 // read() that returned its bytes did (CLOCK_MONOTONIC). The loop reads the pty
@@ -376,7 +349,7 @@ void RunLoop(const BoardEmuOptions& o, double rate_hz, BoardEmulator* emu,
   bool unplug_done = false;
   double replug_at_s = 0.0;
   LoopResult& r = *result;
-  while (!g_stop.load()) {
+  while (!g_loop_stop.load()) {
     const std::int64_t now = NowNs();
     r.elapsed_s = static_cast<double>(now - t0) * 1e-9;
     if (o.duration_s > 0.0 && r.elapsed_s >= o.duration_s) break;

@@ -1,4 +1,6 @@
 #include "apps/camera.h"
+#include "apps/paced_loop.h"
+#include "config/endpoint.h"
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -46,51 +48,27 @@ UdpAddress ParseUdpAddress(std::string_view text, std::string_view option, bool 
         "[::1]:10006)",
         option, text, why));
   };
-  std::string_view host, port_text;
-  if (!text.empty() && text.front() == '[') {
-    const std::size_t close = text.find(']');
-    if (close == std::string_view::npos) throw fail("no ']' after the IPv6 address");
-    host = text.substr(1, close - 1);
-    if (close + 1 >= text.size() || text[close + 1] != ':') throw fail("no ':PORT' after ']'");
-    port_text = text.substr(close + 2);
-  } else {
-    const std::size_t colon = text.rfind(':');
-    if (colon == std::string_view::npos) throw fail("no ':PORT'");
-    host = text.substr(0, colon);
-    if (host.find(':') != std::string_view::npos) throw fail("an IPv6 address needs brackets");
-    port_text = text.substr(colon + 1);
-  }
-  unsigned port = 0;
-  const char* end = port_text.data() + port_text.size();
-  const auto [p, ec] = std::from_chars(port_text.data(), end, port);
-  if (port_text.empty() || ec != std::errc() || p != end || port > 65535) {
-    throw fail("the port is not a number from 1 to 65535");
-  }
-  if (port == 0 && !allow_port_0) throw fail("port 0 is not an address to send to");
-
+  Endpoint e;  // the syntax is the config's pose_source.listen's (config/endpoint.h)
+  std::string why;
+  if (!ParseEndpoint(text, &e, &why)) throw fail(why);
+  if (e.port == 0 && !allow_port_0) throw fail("port 0 is not an address to send to");
   UdpAddress a;
   a.text = std::string(text);
-  const std::string h(host);
-  in_addr v4{};
-  in6_addr v6{};
-  if (inet_pton(AF_INET, h.c_str(), &v4) == 1) {
-    auto* sa = reinterpret_cast<sockaddr_in*>(&a.addr);
-    sa->sin_family = AF_INET;
-    sa->sin_port = htons(static_cast<std::uint16_t>(port));
-    sa->sin_addr = v4;
-    a.len = sizeof(sockaddr_in);
-    a.family = AF_INET;
-    a.multicast = (ntohl(v4.s_addr) >> 28) == 0xE;  // 224.0.0.0/4
-  } else if (inet_pton(AF_INET6, h.c_str(), &v6) == 1) {
+  a.multicast = e.multicast;
+  if (e.ipv6) {
     auto* sa = reinterpret_cast<sockaddr_in6*>(&a.addr);
     sa->sin6_family = AF_INET6;
-    sa->sin6_port = htons(static_cast<std::uint16_t>(port));
-    sa->sin6_addr = v6;
+    sa->sin6_port = htons(e.port);
+    inet_pton(AF_INET6, e.address.c_str(), &sa->sin6_addr);  // checked by ParseEndpoint
     a.len = sizeof(sockaddr_in6);
     a.family = AF_INET6;
-    a.multicast = v6.s6_addr[0] == 0xFF;  // ff00::/8
   } else {
-    throw fail("not a numeric IPv4 or IPv6 address (no name is looked up)");
+    auto* sa = reinterpret_cast<sockaddr_in*>(&a.addr);
+    sa->sin_family = AF_INET;
+    sa->sin_port = htons(e.port);
+    inet_pton(AF_INET, e.address.c_str(), &sa->sin_addr);
+    a.len = sizeof(sockaddr_in);
+    a.family = AF_INET;
   }
   return a;
 }
@@ -124,23 +102,7 @@ std::string FormatUdpAddress(const sockaddr_storage& addr) {
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnCameraSignal(int) { g_stop.store(true); }
 
-// Ctrl-C and SIGTERM end the loop, for as long as it runs.
-struct StopOnSignals {
-  StopOnSignals() {
-    g_stop.store(false);
-    std::signal(SIGINT, OnCameraSignal);
-    std::signal(SIGTERM, OnCameraSignal);
-  }
-  ~StopOnSignals() {
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
-  }
-  StopOnSignals(const StopOnSignals&) = delete;
-  StopOnSignals& operator=(const StopOnSignals&) = delete;
-};
 
 // A descriptor closed with its owner.
 class Fd {
@@ -157,18 +119,6 @@ class Fd {
   int fd_;
 };
 
-std::int64_t NowNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return std::int64_t{ts.tv_sec} * 1'000'000'000 + ts.tv_nsec;
-}
-
-void SleepUntil(std::int64_t t_ns) {
-  timespec ts{};
-  ts.tv_sec = static_cast<time_t>(t_ns / 1'000'000'000);
-  ts.tv_nsec = static_cast<long>(t_ns % 1'000'000'000);
-  clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);  // EINTR: the loop looks again
-}
 
 // floor(a / b) for b > 0, also for a negative a (a camera clock may be).
 std::int64_t FloorDiv(std::int64_t a, std::int64_t b) {
@@ -394,7 +344,7 @@ class CameraRun {
     // The next capture index k: the instant k·period in the camera clock.
     std::int64_t k = FloorDiv(t0 + offset_ns, period_ns) + 1;
     std::deque<std::int64_t> pending;  // captured, not yet sent (k)
-    while (!g_stop.load()) {
+    while (!g_loop_stop.load()) {
       std::int64_t now = NowNs();
       c_.elapsed_s = static_cast<double>(now - t0) * 1e-9;
       if (o_.duration_s > 0.0 && c_.elapsed_s >= o_.duration_s) break;

@@ -54,12 +54,18 @@ Frames MakeFrames(const DriveGeometry& g) {
   return f;
 }
 
-void BM_SslDatagramDecode(benchmark::State& state) {
-  const Frames f = MakeFrames(RobotParams{}.geometry());
+// SSL-Vision, never throttled (the flood limit is not what is measured).
+NetPoseSourceOptions Options() {
   NetPoseSourceOptions o;
   o.source.type = PoseSourceType::kSslVision;
   o.source.listen = "127.0.0.1:0";
   o.source.max_rate_hz = 10000;
+  return o;
+}
+
+void BM_SslDatagramDecode(benchmark::State& state) {
+  const Frames f = MakeFrames(RobotParams{}.geometry());
+  const NetPoseSourceOptions o = Options();
   NetPoseSource src(o);
   std::size_t k = 0;
   std::int64_t arrival = 0;
@@ -79,10 +85,7 @@ BENCHMARK(BM_SslDatagramDecode);
 void BM_SslDatagramDecodeAndFuse(benchmark::State& state) {
   const DriveGeometry g = RobotParams{}.geometry();
   const Frames f = MakeFrames(g);
-  NetPoseSourceOptions o;
-  o.source.type = PoseSourceType::kSslVision;
-  o.source.listen = "127.0.0.1:0";
-  o.source.max_rate_hz = 10000;
+  const NetPoseSourceOptions o = Options();
   std::optional<NetPoseSource> src;  // not activated: t0 = 0, fix times on the arrival clock
   const EkfParams params;
   Ekf ekf(params, g, kTick_s);

@@ -169,28 +169,6 @@ std::string Got(const Json& v) {
   }
 }
 
-// Just the JSON type, for values not to be echoed (tokens) and the top level.
-std::string_view KindOf(Json::value_t type) {
-  switch (type) {
-    case Json::value_t::null:
-      return "null";
-    case Json::value_t::boolean:
-      return "a boolean";
-    case Json::value_t::number_integer:
-    case Json::value_t::number_unsigned:
-    case Json::value_t::number_float:
-      return "a number";
-    case Json::value_t::string:
-      return "a string";
-    case Json::value_t::array:
-      return "an array";
-    case Json::value_t::object:
-      return "an object";
-    default:
-      return "a value of another kind";
-  }
-}
-
 // ---- Step 1: bytes ------------------------------------------------------------------
 
 constexpr std::string_view kExample = "a JSON object such as {\"cmd\": \"status\"}";
@@ -538,7 +516,7 @@ class Reader {
     const Json& v = *Get(name);
     const std::string allowed =
         "field 'token' must be a string of 1 to " + std::to_string(kMaxTokenBytes) + " bytes";
-    if (!v.is_string()) return Fail(allowed + " (got " + std::string(KindOf(v.type())) + ")");
+    if (!v.is_string()) return Fail(allowed + " (got " + std::string(JsonKindName(v.type())) + ")");
     const std::string& s = v.get_ref<const std::string&>();
     if (s.empty() || s.size() > kMaxTokenBytes) {
       return Fail(allowed + " (got a string of " + std::to_string(s.size()) + " bytes)");
@@ -725,7 +703,7 @@ void Parse(std::string_view line, const Params& params, Receiver receiver, Parse
       break;
     case DomBuilder::Stop::kNotObject:
       result->error =
-          "expected " + std::string(kExample) + " (got " + std::string(KindOf(dom.top_type)) + ")";
+          "expected " + std::string(kExample) + " (got " + std::string(JsonKindName(dom.top_type)) + ")";
       return;
     case DomBuilder::Stop::kSyntax:
       result->error = SyntaxMessage(text, dom);
@@ -813,6 +791,28 @@ bool TokenEquals(std::string_view a, std::string_view b) {
     diff = static_cast<unsigned char>(diff | (x ^ y));
   }
   return (diff | (a.size() ^ b.size())) == 0;
+}
+
+std::string_view JsonKindName(nlohmann::json::value_t type) {
+  using Json = nlohmann::json;
+  switch (type) {
+    case Json::value_t::null:
+      return "null";
+    case Json::value_t::boolean:
+      return "a boolean";
+    case Json::value_t::number_integer:
+    case Json::value_t::number_unsigned:
+    case Json::value_t::number_float:
+      return "a number";
+    case Json::value_t::string:
+      return "a string";
+    case Json::value_t::array:
+      return "an array";
+    case Json::value_t::object:
+      return "an object";
+    default:
+      return "a value of another kind";
+  }
 }
 
 }  // namespace diffctl

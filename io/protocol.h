@@ -17,6 +17,8 @@
 #include <string_view>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "core/commands.h"
 #include "core/params.h"
 
@@ -114,6 +116,10 @@ class LineFramer {
 /// Compares two tokens in time that depends only on their lengths' maximum,
 /// not on where they differ.
 bool TokenEquals(std::string_view a, std::string_view b);
+
+/// A JSON value's kind for error lines ("a string", "an array", "null"...),
+/// without echoing the value (the protocol's and the pose stream's errors).
+std::string_view JsonKindName(nlohmann::json::value_t type);
 
 // ---------------------------------------------------------------- inline ---
 

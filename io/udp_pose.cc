@@ -1,5 +1,7 @@
 #include "io/udp_pose.h"
 
+#include "io/protocol.h"
+
 #include <cmath>
 #include <cstddef>
 #include <exception>
@@ -123,26 +125,7 @@ void Diagnose(std::string_view text, UdpPoseDecoded* out) {
            Reason(finder.what, finder.token));
 }
 
-const char* KindOf(const Json& v) {
-  switch (v.type()) {
-    case Json::value_t::null:
-      return "null";
-    case Json::value_t::boolean:
-      return "a boolean";
-    case Json::value_t::number_integer:
-    case Json::value_t::number_unsigned:
-    case Json::value_t::number_float:
-      return "a number";
-    case Json::value_t::string:
-      return "a string";
-    case Json::value_t::array:
-      return "an array";
-    case Json::value_t::object:
-      return "an object";
-    default:
-      return "a value of another kind";
-  }
-}
+std::string KindOf(const Json& v) { return std::string(JsonKindName(v.type())); }
 
 // The number at `key`: false with the reject set when it is absent and `required`, or
 // present and not a finite number. *value stays NaN when absent.
